@@ -1,26 +1,21 @@
-# Calibration on config #0 ONLY (docs/validation.md, "Table 1 of the paper"). The base is the derailed-start
-# impact study (reference_derailed.yaml; its offset was 0.9 m when the wall was struck on its centre line, 0.75 m
-# since the points strike its face, the same 0.15 m gap). Unknowns scanned here: the yaw angle and lateral speed of the derailed start (they stand
-# in for the derailment phase the paper does not report and set the impact angle and speed); the values chosen are frozen in scenarios/table1.yaml's `set:` for all five configurations.
-#   cosim sweep scenarios/calibration.yaml --workers 2
-# Stages run (01:30-01:40 UTC), each by editing the grid below:
-#   1: vehicle.initial.yaw [0, 0.005, 0.01, 0.02] x vehicle.initial.lateral_speed [0.5, 1.0]  -> yaw 0
-#   2: yaw 0, lateral_speed [0.2, 0.3, 0.4, 0.5] (this file as committed)                     -> 0.4 m/s
-#   3: yaw 0, speed 0.4, wall.base_height [-0.4, -0.45]                                       -> -0.45 m
-#   4: yaw 0, vehicle.initial.lateral_offset 0.6 (clears a wall at 1.9 m), speed [0.4, 0.8] x
-#      base_height [-0.5, -0.45] -> F(#0) 960-1027 kN: not adopted (docs/validation.md)
+# The calibration of Table 1 on config #0 ONLY (issue 8; docs/validation.md, "Table 1 of the paper").
+# Base: scenarios/reference.yaml, the paper's own sequence (fractured inner journal of wheelset 2 at 0.2 s, the
+# front bogie derails and strikes the wall at d = 2.2 m, h_w = 1.65 m).
+# Unknown scanned: the wall's contact stiffness H_c (Eq. 9). e = 0.5, mu = 0.4 and h_b = -0.45 m stay as
+# frozen before (priors and the derailed-start stages of scenarios/calibration_derailed.yaml).
+# Criterion, fixed before the scan: the H_c that minimises the largest of |dF|, |dM_tot|, |dM*| against the paper's
+# #0 (435 kN, 886 kN.m, 181 kN.m/m). The value chosen, 1.7e9 N/m^1.5, is frozen in reference.yaml and
+# reference_derailed.yaml; #1.a, #1.b, #2.a and #2.b (scenarios/table1.yaml) are predictions with it.
+#   cosim sweep scenarios/calibration.yaml --workers 2        (10 runs, about 3 min on 2 cores)
 name: calibration
-description: "Config #0 (d = 2.2 m, h_w = 1.65 m) over the derailed start's yaw angle and lateral speed (e = 0.5, mu = 0.4, h_b = -0.5 m)"
-base: reference_derailed.yaml
+description: "Config #0 (d = 2.2 m, h_w = 1.65 m) from the journal fracture over the wall's contact stiffness H_c"
+base: reference.yaml
 reference_label: paper
-set:
-  master.step: 4.0e-4                  # the converged macro step (convergence study)
-  wall.H_c: 1.26e10                    # Hertz prior: axle-box face R = 0.1 m on concrete (docs/validation.md)
-grid:                                  # stage 1 (out/calibration3): yaw [0, 0.005, 0.01, 0.02] x speed [0.5, 1.0]
-  vehicle.initial.yaw: [0.0]           # stage 2: yaw 0 (smallest F), speed refined
-  vehicle.initial.lateral_speed: [0.2, 0.3, 0.4, 0.5]
+grid:
+  wall.H_c: [8.0e8, 1.4e9, 1.55e9, 1.7e9, 1.85e9, 2.0e9, 2.5e9, 3.2e9, 5.0e9, 1.26e10]
 cases:
   - name: "0"
+    set: {wall.height: 1.65, wall.rows: 3, wall.distance: 2.2}
     reference: {peak_impact_force_N: 435.0e3, peak_M_tot_Nm: 886.0e3, peak_M_star_Nm_per_m: 181.0e3}
 columns: [peak_impact_force_N, peak_M_tot_Nm, peak_M_star_Nm_per_m, first_impact_time_s, first_impact_xw_m,
           derailed]

@@ -10,7 +10,7 @@
 name: convergence
 description: Macro step and coupling scheme vs the peaks of the first impact (smoke scenario)
 base: smoke.yaml
-set: {master.stop_time: 0.25}
+set: {master.stop_time: 0.25, wall.H_c: 1.7e9}    # H_c: the value calibrated on config #0 (calibration.yaml)
 grid:
   master.algorithm: [gauss-seidel, jacobi]
   master.iterations: [1, 2]

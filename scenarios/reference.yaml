@@ -9,7 +9,8 @@
 # What happens with this vehicle model: wheelset 2 leaves the rails at ~0.45 s, the leading wheelset at ~4 s,
 # and the bogie swings out until it jack-knifes across the outer rail with its outermost axle box 2.15 m from
 # the centreline, past the wall's track-side face (2.05 m: centre line 2.2 m minus half the 0.3 m thickness):
-# first impact at ~4.08 s. The wall's contact constants are those frozen for Table 1 (reference_derailed.yaml).
+# first impact at ~4.08 s. This is config #0 of Table 1 (scenarios/table1.yaml): the wall's contact stiffness H_c
+# is calibrated on this run (scenarios/calibration.yaml) and frozen for every layout.
 # Format: docs/scenario.md.   cosim run scenarios/reference.yaml --out out/reference
 name: reference
 description: "Paper config #0: ETR 500, 300 km/h, R 5500 m, cant 95 mm, journal failure, DCW d = 2.2 m, h = 1.65 m"
@@ -33,7 +34,8 @@ components:
       curve_center_x: 0.0             # the default track curves left about (0, +R)
       curve_center_y: 5500.0
       # constants the paper does not give: the values frozen on config #0 for Table 1 (docs/validation.md)
-      H_c: 1.26e+10                   # N/m^1.5, prior: Hertz, axle-box face R = 0.1 m on concrete
+      H_c: 1.7e+9                     # N/m^1.5, calibrated on config #0 (scenarios/calibration.yaml); an effective
+                                      # stiffness, 7x below the Hertz prior 1.26e10 of a rigid R = 0.1 m box face
       restitution: 0.5
       friction: 0.4
       base_height: -0.45              # m

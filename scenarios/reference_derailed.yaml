@@ -1,9 +1,9 @@
 # Impact variant of the paper's configuration #0: the same vehicle, curve and wall as reference.yaml, but the
 # vehicle starts derailed (front bogie on the ground, 0.75 m towards the wall, its axle boxes 0.15 m and frame
 # sides 0.10 m from the wall's face, moving outwards) instead of derailing after the journal fracture. It isolates the impact from the
-# derailment phase (which the paper does not report either) and is the base of Table 1 (scenarios/table1.yaml;
-# scenarios/table1_journal.yaml is the same table from the real derailment). The derailed start is
-# vehicle_component.initial_state.derailed_state.
+# derailment phase (which the paper does not report either) and is the base of scenarios/table1_derailed.yaml
+# (scenarios/table1.yaml, the acceptance table, runs the real derailment of reference.yaml). The derailed start
+# is vehicle_component.initial_state.derailed_state.
 # Format: docs/scenario.md.   cosim run scenarios/reference_derailed.yaml --out out/reference_derailed
 name: reference_derailed
 description: "Paper config #0 wall and curve, ETR 500 at 300 km/h from a derailed start (impact study)"
@@ -29,9 +29,10 @@ components:
       curve_radius: 5500.0            # R of the track; R_w = R + d
       curve_center_x: 0.0             # the default track curves left about (0, +R)
       curve_center_y: 5500.0
-      # Constants the paper does not give, calibrated on config #0 only and frozen for Table 1
-      # (scenarios/table1.yaml uses this file as its base; docs/validation.md, "Table 1 of the paper"):
-      H_c: 1.26e+10                   # N/m^1.5, prior: Hertz, axle-box face R = 0.1 m on concrete
+      # Constants the paper does not give, calibrated on config #0 only and frozen for Table 1, the same as in
+      # reference.yaml (docs/validation.md, "Table 1 of the paper"):
+      H_c: 1.7e+9                     # N/m^1.5, calibrated on config #0 (scenarios/calibration.yaml); an effective
+                                      # stiffness, 7x below the Hertz prior 1.26e10 of a rigid R = 0.1 m box face
       restitution: 0.5                # prior (wall default); F(#0) changes < 3 % for e = 0.5 -> 0.8
       friction: 0.4                   # prior: dry steel on concrete
       base_height: -0.45              # m, calibrated on M_tot/F(#0) (prior -0.5 m)

@@ -1,20 +1,20 @@
-# The paper's Table 1 (SPEC §9): five wall layouts, each a run of the config #0 impact study
-# (reference_derailed.yaml: ETR 500 at 300 km/h in the R 5500 m / 95 mm cant curve, front bogie derailed on the
-# ground beside the wall). scenarios/table1_journal.yaml is the same table from the journal-fracture derailment.
+# The paper's Table 1 (SPEC §9) computed the paper's way: every layout is a run of scenarios/reference.yaml
+# (ETR 500 at 300 km/h in the R 5500 m / 95 mm cant curve, fractured inner journal of wheelset 2 at 0.2 s,
+# the front bogie derails and swings out to the wall). scenarios/table1_derailed.yaml is the same comparison
+# from the derailed-start impact study. The wall's contact stiffness H_c is calibrated on config #0 only
+# (scenarios/calibration.yaml, docs/validation.md) and frozen in reference.yaml; the cases only move and raise
+# the wall. Rows of plate elements keep the element height near the paper's 0.55 m: 3 rows for 1.65 m
+# (0.55 m), 4 for 1.90 m (0.475 m) and 2.15 m (0.5375 m).
 #   cosim sweep scenarios/table1.yaml --workers 2
-# The constants CALIBRATED ON CONFIG #0 ONLY are frozen in the base scenario for all five cases
-# (docs/validation.md, "Table 1 of the paper"); the cases only move and raise the wall. Rows of plate elements
-# keep the element height near the paper's 0.55 m: 3 rows for 1.65 m (0.55 m), 4 for 1.90 m (0.475 m) and
-# 2.15 m (0.5375 m).
 name: table1
 description: >
-  Table 1 of the paper: peak impact force F, peak integral of the base bending moment M_tot (Eq. 13) and peak
-  moment per unit length M*, for five wall layouts, from the derailed-start impact study. Config #0 is the
-  calibration case; #1.a, #1.b, #2.a and #2.b are predictions with the constants frozen on #0.
-base: reference_derailed.yaml
-# The constants calibrated on config #0 only (H_c, e, mu, h_b, the derailed start's yaw and lateral speed) and the
-# converged macro step are in the base scenario, reference_derailed.yaml, so `make run` gives config #0 too.
+  Table 1 of the paper from the journal-fracture derailment (reference.yaml): peak impact force F, peak M_tot
+  (Eq. 13) and peak M*, for five wall layouts. Config #0 is the calibration case; #1.a, #1.b, #2.a and #2.b are
+  predictions with the constants frozen on #0.
+base: reference.yaml
 reference_label: paper
+# the constants frozen on config #0 (H_c, e, mu, h_b) are in the base scenario, reference.yaml, so `make run`
+# gives config #0 too
 columns: [peak_impact_force_N, peak_M_tot_Nm, peak_M_star_Nm_per_m, first_impact_time_s, first_impact_xw_m,
           derailed, steps]
 cases:

@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_reference_runs_share_the_constants_frozen_on_config0():
-    """reference.yaml (journal fracture) and reference_derailed.yaml (the Table-1 base) must carry the same wall
+    """reference.yaml (journal fracture, the Table-1 base) and reference_derailed.yaml (the impact study) must carry the same wall
     constants calibrated on config #0 (docs/validation.md, "Table 1 of the paper") and the same wall layout."""
     import yaml
     walls = [yaml.safe_load((ROOT / "scenarios" / n).read_text())["components"]["wall"]["parameters"]

@@ -111,7 +111,7 @@ def test_inner_journal_fracture_derails_the_front_bogie_outwards():
     outwards. It stops there, jack-knifed across the outer rail (wheelset 2's outer wheel against the rail's
     gauge face), with its outermost control point 2.10-2.20 m from the centreline: beyond the track-side face
     of the reference wall (2.05 m; its centre line is at 2.2 m), short of the face of a wall at 2.4 m (2.25 m)
-    (docs/validation.md). If this changes, revisit scenarios/reference.yaml, table1_journal.yaml and the docs."""
+    (docs/validation.md). If this changes, revisit scenarios/reference.yaml, table1.yaml and the docs."""
     rows = _fracture_run("left", 5.5)
     t = np.array([r[0] for r in rows])
     der = np.array([r[1] for r in rows])

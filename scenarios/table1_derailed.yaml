@@ -1,0 +1,42 @@
+# The paper's Table 1 (SPEC §9): five wall layouts, each a run of the config #0 impact study
+# (reference_derailed.yaml: ETR 500 at 300 km/h in the R 5500 m / 95 mm cant curve, front bogie derailed on the
+# ground beside the wall). scenarios/table1.yaml is the same table from the journal-fracture derailment, the
+# paper's own sequence and the acceptance table of Table 1.
+#   cosim sweep scenarios/table1_derailed.yaml --workers 2
+# The wall constants CALIBRATED ON CONFIG #0 ONLY (on the journal-fracture run, scenarios/calibration.yaml) are
+# frozen in the base scenario for all five cases
+# (docs/validation.md, "Table 1 of the paper"); the cases only move and raise the wall. Rows of plate elements
+# keep the element height near the paper's 0.55 m: 3 rows for 1.65 m (0.55 m), 4 for 1.90 m (0.475 m) and
+# 2.15 m (0.5375 m).
+name: table1_derailed
+description: >
+  Table 1 of the paper: peak impact force F, peak integral of the base bending moment M_tot (Eq. 13) and peak
+  moment per unit length M*, for five wall layouts, from the derailed-start impact study. Config #0 is the
+  calibration case; #1.a, #1.b, #2.a and #2.b are predictions with the constants frozen on #0.
+base: reference_derailed.yaml
+# The constants calibrated on config #0 only (H_c, e, mu, h_b; the derailed start's yaw and lateral speed,
+# scenarios/calibration_derailed.yaml) and the converged macro step are in the base scenario, reference_derailed.yaml.
+reference_label: paper
+columns: [peak_impact_force_N, peak_M_tot_Nm, peak_M_star_Nm_per_m, first_impact_time_s, first_impact_xw_m,
+          derailed, steps]
+cases:
+  - name: "0"
+    description: reference layout (calibration case)
+    set: {wall.height: 1.65, wall.rows: 3, wall.distance: 2.2}
+    reference: {peak_impact_force_N: 435.0e3, peak_M_tot_Nm: 886.0e3, peak_M_star_Nm_per_m: 181.0e3}
+  - name: "1.a"
+    description: wall 0.3 m closer to the track
+    set: {wall.height: 1.65, wall.rows: 3, wall.distance: 1.9}
+    reference: {peak_impact_force_N: 385.0e3, peak_M_tot_Nm: 820.0e3, peak_M_star_Nm_per_m: 175.0e3}
+  - name: "1.b"
+    description: wall 0.2 m farther from the track (the paper's text says +0.3 m; its table says 2.4 m)
+    set: {wall.height: 1.65, wall.rows: 3, wall.distance: 2.4}
+    reference: {peak_impact_force_N: 528.0e3, peak_M_tot_Nm: 1018.0e3, peak_M_star_Nm_per_m: 212.0e3}
+  - name: "2.a"
+    description: wall 0.25 m taller
+    set: {wall.height: 1.90, wall.rows: 4, wall.distance: 2.2}
+    reference: {peak_impact_force_N: 436.0e3, peak_M_tot_Nm: 879.0e3, peak_M_star_Nm_per_m: 164.0e3}
+  - name: "2.b"
+    description: wall 0.5 m taller
+    set: {wall.height: 2.15, wall.rows: 4, wall.distance: 2.2}
+    reference: {peak_impact_force_N: 483.0e3, peak_M_tot_Nm: 916.0e3, peak_M_star_Nm_per_m: 158.0e3}
