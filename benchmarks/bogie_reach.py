@@ -1,13 +1,15 @@
 """Study (not a timing): how far out the derailed front bogie swings, and how fast, with no wall.
 
-    python benchmarks/bogie_reach.py [--faces 1.75,2.05,2.25] [--side left] [--duration 5]
+    python benchmarks/bogie_reach.py [--faces 1.75,2.05,2.25] [--side left] [--duration 5] [--set NAME=VALUE ...]
 
 Runs the vehicle library alone in the reference curve (R 5500 m, cant 95 mm, 300 km/h, etr500.yaml), fractures
 journal.ws2.<side> at 0.2 s (as scenarios/reference.yaml does) and follows the outermost control point: its
 distance from the track centreline, measured radially from the curve centre like the wall's Eq. 4. For each
 wall face it prints when that point first reaches it and its outward speed there (m/s, a finite difference
 over the 2 ms output step), then the largest reach. The faces default to the Table-1 walls' track-side faces
-(d − s/2 for d = 1.9, 2.2, 2.4 m, s = 0.3 m). docs/validation.md, "Table 1 of the paper", quotes the output.
+(d − s/2 for d = 1.9, 2.2, 2.4 m, s = 0.3 m). --set changes a model parameter before the start (the names
+of VehicleModel.set_parameter, e.g. contact.side_stiffness_N_m15=1e6 for rails that no longer hold a derailed
+wheel sideways). docs/validation.md, "Table 1 of the paper", quotes the output.
 """
 from __future__ import annotations
 
@@ -36,9 +38,13 @@ def main(argv=None) -> int:
     ap.add_argument("--side", default="left", choices=["left", "right"])
     ap.add_argument("--duration", type=float, default=5.0, help="simulated time, s")
     ap.add_argument("--dt", type=float, default=0.002, help="output step, s")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="model parameter")
     args = ap.parse_args(argv)
     faces = sorted(float(f) for f in args.faces.split(","))
     m = VehicleModel(load_vehicle_parameters(ROOT / "scenarios" / "vehicles" / "etr500.yaml"), speed_m_s=300 / 3.6)
+    for item in args.set:
+        name, _, value = item.partition("=")
+        m.set_parameter(name, float(value))
     m.initialize("equilibrium")
     m.fail_element(f"journal.ws2.{args.side}", 0.2)
     print("| wall face [m] | first reached [s] | outward speed there [m/s] |\n|---|---|---|")
