@@ -10,6 +10,7 @@ Layout of the output folder (default ``out/<sweep name>``)::
     <out>/<case>/<scenario>.mcap, summary.json   the case's run, as ``cosim run`` writes it
     <out>/<case>/case.json                        the case's inputs and their fingerprint (written last)
     <out>/results.csv, results.md                 one row per case, in the sweep file's order
+    <out>/results.png                             bars per case beside the reference values (results_plot.py)
 
 Every case runs in a fresh child Python process (sweep_case.py: a case's numbers must not depend on which
 cases its worker ran before; a native crash ends only that child). Backends: ``workers=0`` runs the cases
@@ -41,6 +42,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import CosimError, ScenarioError
+from .results_plot import write_results_plot
 from .results_table import CaseRow, to_markdown, write_tables
 from .scenario_loader import parse_scenario, resolve_fmus
 from .sweep_case import CasePayload, prepare_case, run_case, sha256_file
@@ -58,6 +60,7 @@ class SweepResult:
     markdown_path: Path
     wall_time_s: float
     backend: str
+    plot_path: Path | None = None        # results.png (None without matplotlib)
 
     @property
     def ok(self) -> bool:
@@ -359,9 +362,19 @@ def run_sweep(sweep: str | Path | SweepSpec, out_dir: str | Path | None = None, 
         ordered = [rows.get(c.name) or CaseRow(c.name, "not run", c.values, None, c.reference)
                    for c in spec.cases]
         csv_path, md_path = write_tables(spec, ordered, out)
+        plot_path = _draw(spec, ordered, out)
     if interrupted:
         raise KeyboardInterrupt
-    return SweepResult(spec, out, ordered, csv_path, md_path, time.perf_counter() - t0, backend)
+    return SweepResult(spec, out, ordered, csv_path, md_path, time.perf_counter() - t0, backend, plot_path)
+
+
+def _draw(spec, rows, out) -> Path | None:
+    """results.png; a chart that cannot be drawn is reported on stderr and costs the sweep nothing else."""
+    try:
+        return write_results_plot(spec, rows, out)
+    except Exception as exc:                             # noqa: BLE001 - the tables are already written
+        print(f"cosim sweep: results.png not drawn ({type(exc).__name__}: {exc})", file=sys.stderr)
+        return None
 
 
 def format_result(result: SweepResult) -> str:
@@ -370,4 +383,5 @@ def format_result(result: SweepResult) -> str:
     skipped = sum(r.skipped for r in result.rows)
     head = (f"sweep {result.spec.name}: {n} cases, {n - failed} completed ({skipped} reused), {failed} failed; "
             f"{result.backend}; {result.wall_time_s:.1f} s\n")
-    return head + to_markdown(result.spec, result.rows) + f"\n{result.csv_path}\n{result.markdown_path}"
+    tail = f"\n{result.csv_path}\n{result.markdown_path}" + (f"\n{result.plot_path}" if result.plot_path else "")
+    return head + to_markdown(result.spec, result.rows) + tail

@@ -17,6 +17,7 @@ import pytest
 from orchestrator import ScenarioError
 from orchestrator.cli import main
 from orchestrator.mcap_log import read_messages, read_signals
+from orchestrator.results_plot import panels
 from orchestrator.sweep import run_sweep
 from sweep_helpers import pointmass_wall_base
 
@@ -128,6 +129,11 @@ def test_failed_cases_reported_others_complete(sweep_file, tmp_path):
     md = res.markdown_path.read_text()
     assert "| crash_x0-1 | error |" in md and "no_such_parameter" in md
     assert not res.ok
+    # the chart: the impact figures (the default columns), a bar for the completed case only
+    force = {p.column: p for p in panels(res.spec, res.rows)}["peak_impact_force_N"]
+    assert force.cases == list(status) and force.ours[1:] == [None, None, None]
+    assert force.ours[0] == 1e-3 * rows["ok_x0-1"].summary["peak_impact_force_N"]
+    assert res.plot_path.is_file()
 
 
 def test_rerun_skips_unchanged_cases(sweep_file, tmp_path):
@@ -244,6 +250,10 @@ def test_reference_values_beside_results(sweep_file, tmp_path):
     md = res.markdown_path.read_text()
     assert "| steps | steps paper | Δsteps | sim time [s] | sim time paper [s] | Δsim time |" in md
     assert "+25.0 %" in md and "-20.0 %" in md
+    # the chart: one panel per referenced figure, our bar beside the reference's
+    assert res.plot_path == res.out_dir / "results.png" and res.plot_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    bars = {p.column: (p.ours, p.reference) for p in panels(res.spec, res.rows)}
+    assert bars == {"steps": ([100.0], [80.0]), "sim_time_s": ([pytest.approx(1.0)], [1.25])}
 
 
 def test_exponent_numbers_read_as_numbers(tmp_path):
