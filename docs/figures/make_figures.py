@@ -45,6 +45,14 @@ def _num(text: str) -> float:
     return float(text) if text not in ("", None) else float("nan")
 
 
+def _save(plt, fig, path: Path, title: str) -> Path:
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90, metadata={"Software": None})
+    plt.close(fig)
+    return path
+
+
 def plot_table1(plt, journal: dict, derailed: dict | None, out: Path) -> Path:
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     x = np.arange(len(CASES))
@@ -65,13 +73,8 @@ def plot_table1(plt, journal: dict, derailed: dict | None, out: Path) -> Path:
         top = axes[0].get_ylim()[1]
         axes[0].set_ylim(0, min(top, 1200))          # #1.a of the derailed start (invalid start) runs off the scale
     axes[0].legend(fontsize=7, loc="upper left")
-    fig.suptitle("Table 1: peak impact force, M_tot (Eq. 13) and M* per wall layout; #0 calibrated, the rest predicted",
-                 fontsize=10)
-    fig.tight_layout()
-    path = out / "table1.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out / "table1.png",
+                 "Table 1: peak impact force, M_tot (Eq. 13) and M* per wall layout; #0 calibrated, the rest predicted")
 
 
 def plot_convergence(plt, rows: dict, out: Path) -> Path:
@@ -89,14 +92,8 @@ def plot_convergence(plt, rows: dict, out: Path) -> Path:
         ax.set_ylabel(f"|deviation| of peak {label.split()[0]} [%]")
         ax.grid(which="both", alpha=0.3)
     axes[0].legend(fontsize=8)
-    fig.suptitle("Convergence study: deviation from the extrapolated converged value (2 % criterion dotted)",
-                 fontsize=10)
-    fig.tight_layout()
-    path = out / "convergence.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
-
+    return _save(plt, fig, out / "convergence.png",
+                 "Convergence study: deviation from the extrapolated converged value (2 % criterion dotted)")
 
 def outermost_distance_m(log_path: Path, centre_xy=(0.0, 5500.0), radius_m=5500.0):
     """Times [s] and the largest radial distance outside the centreline of the vehicle's control points [m]."""
@@ -122,12 +119,8 @@ def plot_reach(plt, folder: Path, rows: dict, out: Path) -> Path:
     ax.set_ylabel("outermost control point [m from centreline]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
-    ax.set_title("Reach of the jack-knifed front bogie (#1.b: never struck, the free swing)", fontsize=10)
-    fig.tight_layout()
-    path = out / "bogie_reach.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out / "bogie_reach.png",
+                 "Reach of the jack-knifed front bogie (#1.b: never struck, the free swing)")
 
 
 def main(argv=None) -> int:
