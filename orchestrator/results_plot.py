@@ -53,7 +53,10 @@ def panels(spec: SweepSpec, rows: list[CaseRow]) -> list[Panel]:
 
 
 def write_results_plot(spec: SweepSpec, rows: list[CaseRow], out_dir: Path) -> Path | None:
-    """Draw results.png; None when there is nothing to draw or matplotlib is not installed."""
+    """Draw results.png; None when there is nothing to draw or matplotlib is not installed (a chart left by an
+    earlier run of the sweep is removed first, so the folder never shows a chart of other numbers)."""
+    path = out_dir / "results.png"
+    path.unlink(missing_ok=True)
     data = panels(spec, rows)
     if not data:
         return None
@@ -81,7 +84,6 @@ def write_results_plot(spec: SweepSpec, rows: list[CaseRow], out_dir: Path) -> P
     axes[0][0].legend(fontsize=8)
     fig.suptitle(f"sweep {spec.name}", fontsize=10)
     fig.tight_layout()
-    path = out_dir / "results.png"
     fig.savefig(path, dpi=90, metadata={"Software": None})
     plt.close(fig)
     return path

@@ -7,6 +7,7 @@ that each case's value reached its FMU and that the table carries the numbers of
 """
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import textwrap
@@ -133,7 +134,7 @@ def test_failed_cases_reported_others_complete(sweep_file, tmp_path):
     force = {p.column: p for p in panels(res.spec, res.rows)}["peak_impact_force_N"]
     assert force.cases == list(status) and force.ours[1:] == [None, None, None]
     assert force.ours[0] == 1e-3 * rows["ok_x0-1"].summary["peak_impact_force_N"]
-    assert res.plot_path.is_file()
+    assert (res.plot_path is not None) == (importlib.util.find_spec("matplotlib") is not None)
 
 
 def test_rerun_skips_unchanged_cases(sweep_file, tmp_path):
@@ -251,7 +252,11 @@ def test_reference_values_beside_results(sweep_file, tmp_path):
     assert "| steps | steps paper | Δsteps | sim time [s] | sim time paper [s] | Δsim time |" in md
     assert "+25.0 %" in md and "-20.0 %" in md
     # the chart: one panel per referenced figure, our bar beside the reference's
-    assert res.plot_path == res.out_dir / "results.png" and res.plot_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    if importlib.util.find_spec("matplotlib") is None:                     # the chart is optional
+        assert res.plot_path is None and not (res.out_dir / "results.png").exists()
+    else:
+        assert res.plot_path == res.out_dir / "results.png"
+        assert res.plot_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     bars = {p.column: (p.ours, p.reference) for p in panels(res.spec, res.rows)}
     assert bars == {"steps": ([100.0], [80.0]), "sim_time_s": ([pytest.approx(1.0)], [1.25])}
 
@@ -268,3 +273,13 @@ def test_exponent_numbers_read_as_numbers(tmp_path):
     assert [c.values for c in spec.cases] == [{"w.H_c": 1e10, "w.E": 2.5e9, "w.label": "e5"},
                                               {"w.H_c": 1e10, "w.E": 3.3e10, "w.label": "e5"}]
     assert spec.cases[0].reference == {"peak_impact_force_N": 435e3}
+
+
+def test_results_chart_of_an_earlier_run_is_not_left_behind(sweep_file, tmp_path):
+    """A run that draws no chart (here: no case to draw) removes the results.png an earlier run left."""
+    from orchestrator.results_plot import write_results_plot
+    from orchestrator.sweep_spec import load_sweep_spec
+    spec = load_sweep_spec(sweep_file())
+    (tmp_path / "results.png").write_bytes(b"an older chart")
+    assert write_results_plot(spec, [], tmp_path) is None
+    assert not (tmp_path / "results.png").exists()

@@ -79,4 +79,5 @@ def test_every_layout_derails_and_the_struck_ones_anchor_at_10_m(table1):
     for c in ("0", "1.a", "2.a", "2.b"):
         assert s[c]["first_impact_xw_m"] == pytest.approx(10.0, abs=0.5), c
     assert s["1.a"]["first_impact_time_s"] < s["0"]["first_impact_time_s"]
-    assert s["0"]["first_impact_time_s"] == s["2.a"]["first_impact_time_s"] == s["2.b"]["first_impact_time_s"]
+    for c in ("2.a", "2.b"):                            # the same swing: only the wall's height differs
+        assert s[c]["first_impact_time_s"] == pytest.approx(s["0"]["first_impact_time_s"], abs=1e-9), c

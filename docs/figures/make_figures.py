@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import re
 import sys
 from pathlib import Path
@@ -34,6 +35,8 @@ from orchestrator.log_reader import read_log  # noqa: E402
 FIGURES = (("peak_impact_force_N", "F [kN]", 1e-3), ("peak_M_tot_Nm", "M_tot [kN·m]", 1e-3),
            ("peak_M_star_Nm_per_m", "M* [kN·m/m]", 1e-3))
 CASES = ("0", "1.a", "1.b", "2.a", "2.b")
+WALL_THICKNESS_M = 0.3                 # every Table-1 layout (reference.yaml); the struck face is at d - s/2
+INVALID_DERAILED = {"1.a"}             # the derailed start lies inside that wall (docs/validation.md)
 
 
 def read_rows(folder: Path) -> dict[str, dict[str, str]]:
@@ -45,9 +48,9 @@ def _num(text: str) -> float:
     return float(text) if text not in ("", None) else float("nan")
 
 
-def _save(plt, fig, path: Path, title: str) -> Path:
+def _save(plt, fig, path: Path, title: str, bottom: float = 0.0) -> Path:
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, bottom, 1.0, 1.0))
     fig.savefig(path, dpi=90, metadata={"Software": None})
     plt.close(fig)
     return path
@@ -65,15 +68,19 @@ def plot_table1(plt, journal: dict, derailed: dict | None, out: Path) -> Path:
         for i, (name, get, colour) in enumerate(series):
             rows = derailed if get is None else journal
             vals = [scale * _num(rows[c][key]) if get is None else scale * get(journal[c], key) for c in CASES]
+            if get is None:                                  # no bar for a run that is not a prediction
+                vals = [float("nan") if c in INVALID_DERAILED else v for c, v in zip(CASES, vals)]
             ax.bar(x + (i - (len(series) - 1) / 2) * width, vals, width, label=name, color=colour)
         ax.set_xticks(x, [f"#{c}" for c in CASES])
         ax.set_ylabel(label)
         ax.grid(axis="y", alpha=0.3)
     if derailed:
-        top = axes[0].get_ylim()[1]
-        axes[0].set_ylim(0, min(top, 1200))          # #1.a of the derailed start (invalid start) runs off the scale
-    axes[0].legend(fontsize=7, loc="upper left")
-    return _save(plt, fig, out / "table1.png",
+        for ax in axes:
+            ax.annotate("derailed start\ninvalid", (1 + width, 0), ha="center", va="bottom", fontsize=6,
+                        color="tab:orange", rotation=90)
+    handles, names = axes[0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="lower center", ncol=len(names), fontsize=8)
+    return _save(plt, fig, out / "table1.png", bottom=0.14, title=
                  "Table 1: peak impact force, M_tot (Eq. 13) and M* per wall layout; #0 calibrated, the rest predicted")
 
 
@@ -107,11 +114,12 @@ def outermost_distance_m(log_path: Path, centre_xy=(0.0, 5500.0), radius_m=5500.
 def plot_reach(plt, folder: Path, rows: dict, out: Path) -> Path:
     fig, ax = plt.subplots(figsize=(8, 3.8))
     for case, colour in (("1.b", "k"), ("0", "tab:blue"), ("1.a", "tab:red")):
-        logs = sorted((folder / case).glob("*.mcap"))
-        if not logs:
+        summary = folder / case / "summary.json"
+        if not summary.exists():
             continue
-        t, d = outermost_distance_m(logs[0])
-        face = float(rows[case]["wall.distance"]) - 0.15
+        log = Path(json.loads(summary.read_text())["log"])
+        t, d = outermost_distance_m(log if log.is_absolute() else folder / case / log.name)
+        face = float(rows[case]["wall.distance"]) - WALL_THICKNESS_M / 2
         ax.plot(t, d, color=colour, lw=1.2, label=f"#{case}: wall face {face:.2f} m")
         ax.axhline(face, color=colour, ls=":", lw=1)
     ax.set_xlim(3.0, 6.0)
