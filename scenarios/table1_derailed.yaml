@@ -11,11 +11,13 @@
 name: table1_derailed
 description: >
   Table 1 of the paper: peak impact force F, peak integral of the base bending moment M_tot (Eq. 13) and peak
-  moment per unit length M*, for five wall layouts, from the derailed-start impact study. Config #0 is the
-  calibration case; #1.a, #1.b, #2.a and #2.b are predictions with the constants frozen on #0.
+  moment per unit length M*, for five wall layouts, from the derailed-start impact study. The wall constants
+  are those frozen on config #0 of the journal-fracture run (scenarios/calibration.yaml), the start's yaw and
+  speed those chosen on this study's #0; #1.a starts inside its wall and is not a prediction.
 base: reference_derailed.yaml
-# The constants calibrated on config #0 only (H_c, e, mu, h_b; the derailed start's yaw and lateral speed,
-# scenarios/calibration_derailed.yaml) and the converged macro step are in the base scenario, reference_derailed.yaml.
+# The constants calibrated on config #0 only (H_c on the journal fracture, scenarios/calibration.yaml; h_b and the
+# derailed start's yaw and lateral speed, stages 1-3 of scenarios/calibration_derailed.yaml) and the converged
+# macro step are in the base scenario, reference_derailed.yaml.
 reference_label: paper
 columns: [peak_impact_force_N, peak_M_tot_Nm, peak_M_star_Nm_per_m, first_impact_time_s, first_impact_xw_m,
           derailed, steps]
