@@ -23,7 +23,7 @@ from .errors import CosimError, Problem, ScenarioError
 from .fmu_info import FmuInfo, VarInfo, read_fmu_info
 from .scenario import (ComponentSpec, Connection, ConnectionSpec, EventSpec, LoggingSpec, MasterSpec,
                        Scenario, Where)
-from .yaml_lines import YList, YMap, load_yaml_with_lines
+from .yaml_lines import YList, YMap, is_count, load_yaml_with_lines, read_source
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
 COMPRESSIONS = ("zstd", "lz4", "none")
@@ -84,13 +84,7 @@ def _list_section(c, doc, key: str, item_form: str) -> YList:
 def parse_scenario(path: str | Path | None = None, text: str | None = None,
                    overrides: list[str] | None = None) -> Scenario:
     """Read and structurally check a scenario (no FMU needed). ``overrides``: ``comp.var=value`` strings."""
-    if text is None:
-        path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise CosimError(f"cannot read scenario {path}: {exc.strerror}") from None
-    file = str(path) if path is not None else "<scenario>"
+    text, file = read_source(path, text, "scenario")
     c = _Collector(file)
     doc = load_yaml_with_lines(text, file)
     if not isinstance(doc, YMap):
@@ -208,7 +202,7 @@ def parse_scenario(path: str | Path | None = None, text: str | None = None,
                 setattr(master, attr, float(m[key]))
     if "iterations" in m:
         it = m["iterations"]
-        if not isinstance(it, int) or isinstance(it, bool) or it < 1:
+        if not is_count(it):
             c.add(m.line_of("iterations"), f"master.iterations must be an integer >= 1, got {it!r}")
         else:
             master.iterations = it
@@ -264,7 +258,7 @@ def parse_scenario(path: str | Path | None = None, text: str | None = None,
             log.file = lg["file"]
     if "decimation" in lg:
         d = lg["decimation"]
-        if not isinstance(d, int) or isinstance(d, bool) or d < 1:
+        if not is_count(d):
             c.add(lg.line_of("decimation"), f"logging.decimation must be an integer >= 1, got {d!r}")
         else:
             log.decimation = d
@@ -280,7 +274,7 @@ def parse_scenario(path: str | Path | None = None, text: str | None = None,
                                           "e.g. {\"wall.node[*].*\": 10}")
         else:
             for pat, n in dm.items():
-                if _split_ref(pat) is None or not isinstance(n, int) or isinstance(n, bool) or n < 1:
+                if _split_ref(pat) is None or not is_count(n):
                     c.add(dm.line_of(pat), f"logging.decimate: {pat!r}: {n!r} must be component.pattern: integer >= 1")
                 else:
                     log.decimate[pat] = n

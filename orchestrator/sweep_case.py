@@ -33,6 +33,7 @@ from .scenario import Scenario, Where
 from .scenario_loader import (SETTABLE_START, _close_names, _value_problem, apply_master_overrides,
                               parse_scenario, resolve_fmus, validate_scenario)
 from .sweep_spec import MASTER_KEYS
+from .yaml_lines import is_count
 
 CasePayload = dict[str, Any]
 _RUN_LOCK = threading.Lock()        # one case at a time per process (pythonfmu slaves share the interpreter)
@@ -74,7 +75,7 @@ def _check_values(s: Scenario, infos: dict[str, FmuInfo], payload: CasePayload) 
                 if value not in ("jacobi", "gauss-seidel"):
                     problems.append(Problem(file, line, f"case '{case}': {key} {value!r}: use jacobi or gauss-seidel"))
             elif key == "master.iterations":
-                if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                if not is_count(value):
                     problems.append(Problem(file, line, f"case '{case}': {key} must be an integer >= 1, "
                                                         f"got {value!r}"))
             elif not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:

@@ -22,8 +22,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .errors import CosimError, Problem, ScenarioError
-from .yaml_lines import YList, YMap, load_yaml_with_lines
+from .errors import Problem, ScenarioError
+from .yaml_lines import YList, YMap, load_yaml_with_lines, read_source
 
 TOP_KEYS = {"name", "description", "base", "set", "grid", "cases", "columns", "reference_label", "output"}
 CASE_KEYS = {"name", "description", "set", "reference"}
@@ -103,13 +103,7 @@ def _is_scalar(v) -> bool:
 
 def parse_sweep(path: str | Path | None = None, text: str | None = None) -> SweepSpec:
     """Read and structurally check a sweep file (no FMU needed)."""
-    if text is None:
-        path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise CosimError(f"cannot read sweep file {path}: {exc.strerror}") from None
-    file = str(path) if path is not None else "<sweep>"
+    text, file = read_source(path, text, "sweep file")
     problems: list[Problem] = []
 
     def add(line, msg):

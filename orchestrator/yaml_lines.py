@@ -2,9 +2,11 @@
 the node and of each key/item (from the composed node's marks), so validation errors point at the text."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import yaml
 
-from .errors import Problem, ScenarioError
+from .errors import CosimError, Problem, ScenarioError
 
 
 class YMap(dict):
@@ -21,6 +23,23 @@ class YList(list):
 
     def line_of(self, index: int) -> int:
         return self.item_lines[index] if index < len(self.item_lines) else self.line
+
+
+def read_source(path: str | Path | None, text: str | None, what: str) -> tuple[str, str]:
+    """The text of a YAML file (``text`` wins when given) and the name errors should cite; an unreadable file
+    is a CosimError naming it (``what``: e.g. "scenario", "sweep file")."""
+    if text is None:
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise CosimError(f"cannot read {what} {path}: {exc.strerror}") from None
+    return text, str(path) if path is not None else f"<{what.split()[0]}>"
+
+
+def is_count(v) -> bool:
+    """A whole number >= 1 as YAML gives it (booleans excluded: YAML's true is an int in Python)."""
+    return isinstance(v, int) and not isinstance(v, bool) and v >= 1
 
 
 def load_yaml_with_lines(text: str, file: str):
