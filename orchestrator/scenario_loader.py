@@ -16,14 +16,12 @@ import math
 from pathlib import Path
 from typing import Any, Callable
 
-import yaml
-
 from . import patterns, units
 from .errors import CosimError, Problem, ScenarioError
 from .fmu_info import FmuInfo, VarInfo, read_fmu_info
 from .scenario import (ComponentSpec, Connection, ConnectionSpec, EventSpec, LoggingSpec, MasterSpec,
                        Scenario, Where)
-from .yaml_lines import YList, YMap, is_count, load_yaml_with_lines, read_source
+from .yaml_lines import YList, YMap, is_count, load_yaml_with_lines, override_value, read_source
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
 COMPRESSIONS = ("zstd", "lz4", "none")
@@ -145,11 +143,7 @@ def parse_scenario(path: str | Path | None = None, text: str | None = None,
         if comp not in by_name:
             c.add(None, f"--set {ov!r}: unknown component '{comp}' (known: {', '.join(by_name) or 'none'})")
             continue
-        try:
-            value = yaml.safe_load(raw)
-        except yaml.YAMLError:
-            value = raw
-        by_name[comp].parameters[var] = value
+        by_name[comp].parameters[var] = override_value(raw)
         by_name[comp].parameter_lines[var] = Where("--set", None)
 
     specs: list[ConnectionSpec] = []

@@ -38,6 +38,7 @@ from .errors import CosimError, Problem, ScenarioError
 from .fmu_info import FmuInfo, read_fmu_info
 from .scenario import ComponentSpec, ConnectionSpec, MasterSpec, Scenario, Where
 from .scenario_loader import ALGORITHMS, apply_master_overrides, validate_scenario
+from .yaml_lines import override_value
 
 SSD_NAME = "SystemStructure.ssd"
 FMU_TYPE = "application/x-fmu-sharedlibrary"
@@ -325,13 +326,7 @@ def parse_ssp(path: str | Path, overrides: list[str] | None = None) -> tuple[Sce
             problems.append(Problem(None, None, f"--set {ov!r}: expected component.variable=value with a component "
                                                 f"of the system ({', '.join(by_name)})"))
             continue
-        import yaml
-
-        try:
-            value = yaml.safe_load(raw)
-        except yaml.YAMLError:
-            value = raw
-        by_name[comp].parameters[var] = value
+        by_name[comp].parameters[var] = override_value(raw)
         by_name[comp].parameter_lines[var] = Where("--set", None)
         units.pop((comp, var), None)
 

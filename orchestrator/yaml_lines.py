@@ -37,6 +37,15 @@ def read_source(path: str | Path | None, text: str | None, what: str) -> tuple[s
     return text, str(path) if path is not None else f"<{what.split()[0]}>"
 
 
+def override_value(raw: str):
+    """The value of a ``--set comp.var=value`` override, read as YAML (2.5e9, true, [1, 2]); text that is not
+    valid YAML stays a string."""
+    try:
+        return yaml.safe_load(raw)
+    except yaml.YAMLError:
+        return raw
+
+
 def is_count(v) -> bool:
     """A whole number >= 1 as YAML gives it (booleans excluded: YAML's true is an int in Python)."""
     return isinstance(v, int) and not isinstance(v, bool) and v >= 1
