@@ -160,23 +160,28 @@ class McapFile:
     def add_records(self, blob: bytes, channel_ids: np.ndarray, log_times: np.ndarray,
                     record_bytes: np.ndarray) -> None:
         """Message records laid out back to back in ``blob`` (sequence numbers already in them: the caller
-        took them from ``sequence``, which it advanced), one entry per record in the arrays."""
+        took them from ``sequence``, which it advanced), one entry per record in the arrays. A chunk is
+        closed after the record that takes it over ``chunk_size``, as for single messages."""
         n = len(record_bytes)
-        if not n:
-            return
-        c = self._chunk
-        offsets = np.empty(n, dtype=np.int64)
-        offsets[0] = c.size
-        np.cumsum(record_bytes[:-1], out=offsets[1:])
-        offsets[1:] += c.size
-        c.bulk.append((channel_ids, log_times, offsets))
-        c.pieces.append(blob)
-        c.size += len(blob)
-        self._counts += np.bincount(channel_ids, minlength=len(self._counts))
-        self._times(int(log_times.min()), int(log_times.max()))
-        self.message_count += n
-        if c.size > self.chunk_size:
-            self._finish_chunk()
+        ends = np.cumsum(record_bytes)
+        i = 0
+        while i < n:
+            c = self._chunk
+            done = int(ends[i - 1]) if i else 0
+            stop = min(int(np.searchsorted(ends, done + self.chunk_size - c.size, side="right")) + 1, n)
+            offsets = np.empty(stop - i, dtype=np.int64)
+            offsets[0] = c.size
+            offsets[1:] = ends[i:stop - 1] - done + c.size
+            c.bulk.append((channel_ids[i:stop], log_times[i:stop], offsets))
+            c.pieces.append(blob[done:int(ends[stop - 1])] if (i or stop < n) else blob)
+            c.size += int(ends[stop - 1]) - done
+            i = stop
+            if c.size > self.chunk_size:
+                self._finish_chunk()
+        if n:
+            self._counts += np.bincount(channel_ids, minlength=len(self._counts))
+            self._times(int(log_times.min()), int(log_times.max()))
+            self.message_count += n
 
     def _times(self, first_ns: int, last_ns: int) -> None:
         self._start_ns = first_ns if self._start_ns is None else min(self._start_ns, first_ns)

@@ -51,6 +51,9 @@ import numpy as np
 
 from ..errors import CosimError
 from ..master.observers import Observer
+from .mcap_file import McapFile
+from .signal_batch import BatchTopic, build_records
+from .signal_buffer import SignalBuffer
 from .signal_json import SignalMessage, record_json
 from .string_topics import StringTopics
 
@@ -102,23 +105,26 @@ def versions() -> dict[str, str]:
 
 
 class McapSink:
-    """Writes the records of one log (in this process). Topics are registered first; signal messages are
-    rendered from float64 arrays by the topic's ``SignalMessage`` (orchestrator/log/signal_json.py)."""
+    """Writes the records of one log (in this process). Topics are registered first. Signal messages are
+    held in a ``SignalBuffer`` (float64 rows) and written as one batch of records (orchestrator/log/
+    signal_batch.py) when a topic's buffer is full, ``BATCH_SECONDS`` of wall time passed at the end of a
+    step, or before any other record (so the file keeps the order the records were given in)."""
+
+    BATCH_SECONDS = 0.1           # keeps flush_interval's promise for slow runs (a killed run loses ~0.1 s more)
 
     def __init__(self, path, compression="zstd", chunk_size=1 << 20, flush_interval_s=1.0):
-        from mcap.writer import CompressionType, Writer
-
-        comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")
-        self._writer = Writer(self._file, chunk_size=chunk_size, compression=comp)
+        self._writer = McapFile(self._file, chunk_size=chunk_size, compression=compression)
         self._writer.start(profile="", library=f"dcw-cosim {TOOL_VERSION}")
         self.flush_interval_s = flush_interval_s
         self._last_flush = time.monotonic()
         self._cids: list[int] = []
         self._messages: list[SignalMessage | None] = []
-        self._seq = 0
+        self._batch_topics: list[BatchTopic | None] = []
+        self._pending = SignalBuffer([])
+        self._pending_since = time.monotonic()
 
     def header(self, metadata: dict, attachments: list, topics: list) -> None:
         """metadata {name: {k: v}}, attachments [(name, media_type, t, data)], topics [(topic, schema_name,
@@ -131,13 +137,26 @@ class McapSink:
         for topic, schema_name, schema, names in topics:
             sid = w.register_schema(name=schema_name, encoding="jsonschema", data=schema)
             self._cids.append(w.register_channel(topic=topic, message_encoding="json", schema_id=sid))
-            self._messages.append(SignalMessage(names) if names is not None else None)
+            message = SignalMessage(names) if names is not None else None
+            self._messages.append(message)
+            self._batch_topics.append(None if message is None else BatchTopic(self._cids[-1], message.keys))
+        self._pending = SignalBuffer([None if names is None else len(names) for *_, names in topics])
 
     def _write(self, tid: int, t: float, data: bytes) -> None:
         ns = _ns(t)
-        self._writer.add_message(channel_id=self._cids[tid], log_time=ns, data=data, publish_time=ns,
-                                 sequence=self._seq)
-        self._seq += 1
+        self._writer.add_message(self._cids[tid], ns, data, ns)
+        self._maybe_flush()
+
+    def _write_batch(self, batch: list) -> None:
+        """The records of a ``SignalBuffer.take()``."""
+        w = self._writer
+        blob, channels, times_ns, lengths = build_records([self._batch_topics[b[0]] for b in batch],
+                                                          [b[1:] for b in batch], w.sequence)
+        w.sequence += len(lengths)
+        w.add_records(blob, channels, times_ns, lengths)
+        self._maybe_flush()
+
+    def _maybe_flush(self) -> None:
         if time.monotonic() - self._last_flush >= self.flush_interval_s:
             self._flush_file()
 
@@ -146,34 +165,45 @@ class McapSink:
         self._last_flush = time.monotonic()
 
     _add = _write            # ThreadSink hands the record to its thread instead
+    _add_batch = _write_batch
+
+    def _write_pending(self) -> None:
+        if not self._pending.empty:
+            self._add_batch(self._pending.take())
+        self._pending_since = time.monotonic()
 
     def signal(self, tid: int, t: float, values) -> None:
-        self._add(tid, t, self._messages[tid].render(t, values))
+        self._pending.put(tid, t, values)
+        if self._pending.full:
+            self._write_pending()
 
     def json(self, tid: int, t: float, obj: dict) -> None:
+        self._write_pending()
         self._add(tid, t, record_json({"t": t, **obj}))
 
     def end_of_step(self) -> None:
-        """The records of one communication step are complete (ThreadSink hands them over as one batch)."""
+        """The records of one communication step are complete: the batch is written when it is old enough."""
+        if time.monotonic() - self._pending_since >= self.BATCH_SECONDS:
+            self._write_pending()
 
     def flush(self, wait: bool = False) -> None:
+        self._write_pending()
         self._flush_file()
 
     def finish(self) -> None:
+        self._write_pending()
         self._writer.finish()
         self._file.close()
 
 
 class ThreadSink(McapSink):
-    """McapSink whose writing (mcap records, zstd chunk compression, file I/O) runs in a background thread;
-    the caller renders the JSON (that snapshot is what the thread writes, in the order given) and hands the
-    records over in batches of whole steps of at least ``BATCH_BYTES`` or ``BATCH_SECONDS`` of wall time
-    (few wake-ups of the thread and GIL hand-overs); events, errors and flushes at once. zstd compression releases the GIL, so it runs on another
-    core when one is free; when more than ``QUEUE_BATCHES`` batches wait, the caller waits for the thread.
-    A killed run loses the batches not yet written besides what a flush had not reached yet."""
+    """McapSink whose writing (building the batches' records, zstd chunk compression, file I/O) runs in a
+    background thread. The caller's thread only copies each message's values into the ``SignalBuffer``; each
+    full or ``BATCH_SECONDS`` old batch (a snapshot: new arrays), each event, error and flush is handed to the
+    thread at once, in the order given. zstd compression releases the GIL, so it runs on another core when
+    one is free; when more than ``QUEUE_BATCHES`` batches wait, the caller waits for the thread. A killed run
+    loses the batches not yet written besides what a flush had not reached yet."""
 
-    BATCH_BYTES = 1 << 18
-    BATCH_SECONDS = 0.1           # keeps flush_interval's promise for slow runs (a killed run loses ~0.1 s more)
     QUEUE_BATCHES = 16
 
     def __init__(self, path, compression="zstd", chunk_size=1 << 20, flush_interval_s=1.0):
@@ -184,9 +214,6 @@ class ThreadSink(McapSink):
         self._thread = None
         self._error: BaseException | None = None
         self._reported = False
-        self._batch: list = []
-        self._batch_bytes = 0
-        self._handed_over = time.monotonic()
         self.thread_cpu_s = 0.0            # CPU time of the writer thread (benchmarks/master_overhead.py)
 
     def header(self, metadata, attachments, topics):
@@ -202,14 +229,15 @@ class ThreadSink(McapSink):
         q = self._queue
         cpu0 = time.thread_time()
         try:
-            while (batch := q.get()) is not _FINISH_ITEM:
-                for item in batch:
-                    if item is _FLUSH_ITEM:
-                        self._flush_file()
-                    elif isinstance(item, threading.Event):
-                        item.set()
-                    else:
-                        self._write(*item)
+            while (item := q.get()) is not _FINISH_ITEM:
+                if item is _FLUSH_ITEM:
+                    self._flush_file()
+                elif isinstance(item, threading.Event):
+                    item.set()
+                elif isinstance(item, list):
+                    self._write_batch(item)
+                else:
+                    self._write(*item)
         except BaseException as exc:        # reported to the master at its next record (or at finish)
             self._error = exc
             while q.get() is not _FINISH_ITEM:
@@ -217,15 +245,7 @@ class ThreadSink(McapSink):
         finally:
             self.thread_cpu_s = time.thread_time() - cpu0
 
-    def end_of_step(self) -> None:
-        if self._batch_bytes >= self.BATCH_BYTES or time.monotonic() - self._handed_over >= self.BATCH_SECONDS:
-            self._hand_over()
-
-    def _hand_over(self) -> None:
-        batch, self._batch, self._batch_bytes = self._batch, [], 0
-        self._handed_over = time.monotonic()
-        if not batch:
-            return
+    def _hand_over(self, item) -> None:
         if self._error is not None:        # raised once (the run stops with it); later records are dropped
             if not self._reported:
                 self._reported = True
@@ -235,41 +255,38 @@ class ThreadSink(McapSink):
         if q.qsize() > self.QUEUE_BATCHES:
             while q.qsize() > self.QUEUE_BATCHES // 2 and self._error is None and self._thread.is_alive():
                 time.sleep(0.0005)
-        q.put(batch)
+        q.put(item)
 
     def _add(self, tid, t, data):
-        self._batch.append((tid, t, data))
-        self._batch_bytes += len(data)
+        self._hand_over((tid, t, data))
 
-    def json(self, tid, t, obj):           # events, FMU log, errors: handed over at once
-        super().json(tid, t, obj)
-        self._hand_over()
+    _add_batch = _hand_over
 
     def flush(self, wait: bool = False):
         """Hand everything over and flush the file; ``wait``: return once it is in the file (the first
         step of a run, so that a crash of the master soon after leaves a log with its header)."""
         import threading
 
-        self._batch.append(_FLUSH_ITEM)
-        done = threading.Event() if wait else None
-        if done is not None:
-            self._batch.append(done)
-        self._hand_over()
-        if done is not None and self._thread is not None:
+        self._write_pending()
+        self._hand_over(_FLUSH_ITEM)
+        if wait and self._thread is not None:
+            done = threading.Event()
+            self._hand_over(done)
             while not done.wait(0.05) and self._error is None and self._thread.is_alive():
                 pass
 
     def finish(self):
         if self._thread is not None:
             try:
-                self._hand_over()
+                self._write_pending()
             except CosimError:
                 pass                      # raised again below
             self._queue.put(_FINISH_ITEM)
             self._thread.join()
             self._thread = None
         if self._error is None:
-            super().finish()
+            self._writer.finish()
+            self._file.close()
             return
         try:
             self._file.close()
@@ -298,14 +315,15 @@ def _writer_process(conn, args):
                 buf = conn.recv_bytes()
             except EOFError:          # the parent died: keep what we have, finish the file
                 break
-            if not _write_batch(sink, buf):
+            if not _write_piped(sink, buf):
                 break
+            sink.end_of_step()
     finally:
         sink.finish()
         conn.close()
 
 
-def _write_batch(sink, buf: bytes) -> bool:
+def _write_piped(sink, buf: bytes) -> bool:
     """The records of one batch into ``sink`` in their order; False at the finish record."""
     off, end, head = 0, len(buf), _HEAD.size
     while off < end:

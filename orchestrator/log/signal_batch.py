@@ -79,17 +79,18 @@ class BatchTopic:
 
 def build_records(topics: list[BatchTopic], rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
                   first_sequence: int):
-    """The records of a batch: ``rows[i]`` = (step numbers, times [s], values (n, m)) of ``topics[i]``.
-    Returns (blob, channel ids, log times [ns], record lengths) in file order (by step, then topic)."""
+    """The records of a batch: ``rows[i]`` = (order keys, times [s], values (n, m)) of ``topics[i]``; the
+    records are laid out by increasing key (the order the messages were given). Returns (blob, channel ids,
+    log times [ns], record lengths) in file order."""
     used = [(tp, r) for tp, r in zip(topics, rows) if len(r[0])]
     if not used:
         return b"", np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64)
-    first = used[0][1][0]
-    if all(len(r[0]) == len(first) for _, r in used) and all(np.array_equal(r[0], first) for _, r in used[1:]):
-        return _same_steps(used, first_sequence)
-    step = np.concatenate([r[0] for _, r in used])
+    interleaved = _interleaved(used)
+    if interleaved is not None:
+        return _same_steps(interleaved, first_sequence)
+    keys = np.concatenate([r[0] for _, r in used])
     rank_topic = np.concatenate([np.full(len(r[0]), i) for i, (_, r) in enumerate(used)])
-    order = np.lexsort((rank_topic, step))                 # file position -> message
+    order = np.argsort(keys, kind="stable")                 # file position -> message
     position = np.empty_like(order)
     position[order] = np.arange(len(order))                # message -> file position
     pieces = np.array([tp.pieces for tp, _ in used])[rank_topic]
@@ -115,6 +116,25 @@ def build_records(topics: list[BatchTopic], rows: list[tuple[np.ndarray, np.ndar
         lengths[pos], times_ns[pos], channels[pos] = data_len + MESSAGE_HEAD_BYTES, ns, tp.channel_id
         k += n
     return b"".join(slots.tolist()), channels, times_ns, lengths
+
+
+def _interleaved(used):
+    """``used`` in file order when the topics take turns (one message of each, always in the same order, at
+    the same times), else None."""
+    n = len(used[0][1][0])
+    if any(len(r[0]) != n for _, r in used):
+        return None
+    keys = np.stack([r[0] for _, r in used])
+    perm = np.argsort(keys[:, 0], kind="stable")
+    c = len(used)
+    expect = keys[perm[0], 0] + np.arange(c)[:, None] + c * np.arange(n)[None, :]
+    if not np.array_equal(keys[perm], expect):
+        return None
+    ordered = [used[i] for i in perm.tolist()]
+    t0 = ordered[0][1][1]
+    if any(not np.array_equal(r[1], t0) for _, r in ordered[1:]):
+        return None
+    return ordered
 
 
 def _same_steps(used, first_sequence: int):

@@ -40,7 +40,8 @@ class SignalMessage:
     def __init__(self, names: list[str]):
         self.names = list(names)
         n = len(self.names)
-        fixed = [b'{"t":'] + [b"," + json.dumps(k).encode("ascii") + b":" for k in self.names]
+        self.keys = [b"," + json.dumps(k).encode("ascii") + b":" for k in self.names]    # ,"cp[1].x":
+        fixed = [b'{"t":'] + self.keys
         self._parts: list[bytes] = [b""] * (2 * n + 3)     # fixed, t, fixed, v1, ..., fixed, vn, "}"
         self._parts[0:2 * n + 1:2] = fixed
         self._parts[-1] = b"}"
