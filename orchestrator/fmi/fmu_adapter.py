@@ -236,16 +236,20 @@ class FmuAdapter(VariableLookup):
             raise FmuError(self.name, "fmi2DoStep not called: the FMU returned fmi2Fatal before", t_s)
         status = fmi2DoStep(self._do_step_raw, self.slave.component, t_s, h_s)
         if status > WARNING:
-            if status == DISCARD:
-                return DISCARD
-            if status == FATAL:
-                self.dead = True
-            word = STATUS_NAMES[status] if 0 <= status < 6 else str(status)
-            raise FmuError(self.name, f"fmi2DoStep(t = {t_s:.9g} s, h = {h_s:.3g} s) returned "
-                                      f"fmi2{word.capitalize()}{self._last_words()}", t_s, function="fmi2DoStep",
-                           status=status)
+            return self.step_failed(status, t_s, h_s)
         self.time_s = t_s + h_s
         return OK
+
+    def step_failed(self, status: int, t_s: float, h_s: float) -> int:
+        """fmi2DoStep returned ``status`` (above fmi2Warning): DISCARD is returned, Error/Fatal raise FmuError."""
+        if status == DISCARD:
+            return DISCARD
+        if status == FATAL:
+            self.dead = True
+        word = STATUS_NAMES[status] if 0 <= status < 6 else str(status)
+        raise FmuError(self.name, f"fmi2DoStep(t = {t_s:.9g} s, h = {h_s:.3g} s) returned "
+                                  f"fmi2{word.capitalize()}{self._last_words()}", t_s, function="fmi2DoStep",
+                       status=status)
 
     def terminated_at(self) -> float | None:
         """After fmi2Discard: the FMU's fmi2LastSuccessfulTime if it asks to end the simulation

@@ -23,6 +23,7 @@ import numpy as np
 from ..errors import FmuError
 from ..fmi.fmu_adapter import FmuAdapter
 from ..scenario.model import Scenario
+from . import fast_loop
 from .adaptive import AdaptiveStep
 from .algorithms import Algorithm
 from .manipulators import Manipulator
@@ -217,11 +218,16 @@ class Execution:
 
     def run_steps(self) -> None:
         """The communication steps on the grid t_n = start + n·h; k grid intervals at once when the adaptive
-        rule allows (orchestrator/master/adaptive.py), else one."""
+        rule allows (orchestrator/master/adaptive.py), else one; Jacobi steps without rollback or adaptive
+        step in the fast loop (orchestrator/master/fast_loop.py)."""
         m = self.scenario.master
         t0, h, stop = m.start_time_s, self.step_s, m.stop_time_s
         n_steps = int(np.ceil((stop - t0) / h - 1e-9))
         n = 0
+        if fast_loop.eligible(self) and n_steps > 1:      # all but the last step (it may be shorter)
+            n = fast_loop.run(self, 0, n_steps - 1)
+            if self.terminated is not None:
+                return
         while n < n_steps:
             if self.stop_requested:
                 raise KeyboardInterrupt

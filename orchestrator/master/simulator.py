@@ -108,14 +108,20 @@ class Simulator:
                 vals = batch.get()
                 small = getattr(batch, "_buf", None) if batch.n <= 16 else None
                 total = sum(small) if small is not None else vals.sum()     # few values: no numpy call
-                if not math.isfinite(total) and not np.isfinite(vals).all():   # (a sum may overflow)
-                    i = int(np.flatnonzero(~np.isfinite(vals))[0])
-                    raise FmuError(self.name, f"output '{batch.names[i]}' is {vals[i]} (non-finite)", time_s,
-                                   variable=batch.names[i])
+                if not math.isfinite(total):
+                    self.check_finite(batch, time_s)
                 if not self._direct:
                     self.real_values[pos] = vals
         for b in self._non_real:
             b.get()
+
+    def check_finite(self, batch: Batch, time_s: float) -> None:
+        """Stop the run if a value of ``batch`` (just read) is non-finite (their sum was: it may overflow)."""
+        vals = batch.values
+        if not np.isfinite(vals).all():
+            i = int(np.flatnonzero(~np.isfinite(vals))[0])
+            raise FmuError(self.name, f"output '{batch.names[i]}' is {vals[i]} (non-finite)", time_s,
+                           variable=batch.names[i])
 
     def output_values(self) -> np.ndarray:
         """All outputs as float64 in ``output_names`` order (a view for all-Real FMUs: copy to keep).

@@ -1,0 +1,161 @@
+"""The master's fast path: the Jacobi steps of a run with nothing that needs a step to be taken back (no
+rollback state save, no adaptive step) in one Python loop with everything looked up once
+(docs/architecture.md, "Master").
+
+The loop does what ``Execution.macro_step`` and ``Jacobi.step`` do, with the same checks and the same
+errors, but calls the FMUs' library functions directly with their preallocated buffers:
+
+- fmi2DoStep of every FMU (a status above fmi2Warning goes to ``FmuAdapter.step_failed``; fmi2Discard to
+  the execution's ``_ended_by_fmu`` / ``_retry_after_discard``, as in ``macro_step``);
+- the outputs of a *plain* FMU (every Real output read every step into ``real_values``, no Integer or
+  Boolean outputs): one fmi2GetReal, the finite check on the sum of the values (few values: Python's ``sum``
+  of the ctypes buffer; a non-finite sum is checked value by value: ``Simulator.check_finite``, the run
+  stops at that step with the same error); other FMUs through ``Simulator.get_outputs``;
+- the connections into an FMU whose inputs are all connected Reals fed without scale or offset from plain
+  FMUs: element copies between the ctypes buffers by index pairs made once, then one fmi2SetReal; other
+  FMUs through ``transfer_to``;
+- ``step_complete`` of the observers that define it; manipulators before every step (the scenario's
+  events only when it has some).
+
+The last step of the run (it may be shorter) is left to ``macro_step``.
+"""
+from __future__ import annotations
+
+import math
+
+from ..fmi.fmu_adapter import DISCARD, WARNING, Batch, FmuAdapter, fmi2DoStep
+from .algorithms import Jacobi
+from .manipulators import ScenarioEvents
+from .observers import Observer
+from .transfers import transfer_to
+
+
+def eligible(ex) -> bool:
+    """Whether ``ex`` can run its steps in the fast loop."""
+    return (type(ex.algorithm) is Jacobi and ex.algorithm.in_process and not ex.rollback_enabled
+            and not ex.adaptive.enabled)
+
+
+def _native(sim) -> bool:
+    return type(sim.adapter) is FmuAdapter and sim.adapter.slave is not None
+
+
+def _plain(sim) -> bool:
+    g = sim.groups
+    return bool(_native(sim) and not sim._non_real and len(g) == 1 and g[0][0] == 1 and type(g[0][1]) is Batch
+                and 0 < g[0][1].n <= 16)
+
+
+def _stepper(sim):
+    """(adapter, fmi2DoStep function or None for adapter.do_step, component, name)."""
+    a = sim.adapter
+    return (a, a._do_step_raw, a.slave.component, sim.name) if _native(sim) else (a, None, None, sim.name)
+
+
+def _reader(sim):
+    """(adapter, fmi2GetReal, component, value references, n, buffer, batch, sim, copies) of a plain FMU
+    (``copies``: (position in real_values, position in the buffer) when real_values is not the buffer); for
+    any other (None, ..., sim, None): its ``get_outputs``."""
+    if not _plain(sim):
+        return (None, None, None, None, 0, None, None, sim, None)
+    _, b, pos = sim.groups[0]
+    copies = None if sim._direct else [(int(p), i) for i, p in enumerate(pos)]
+    return (sim.adapter, b._get_raw, sim.adapter.slave.component, b._vr, b.n, b._buf, b, sim, copies)
+
+
+def _copier(ex, sim, plain: dict):
+    """(pairs, fmi2SetReal, component, value references, n, buffer, adapter, None) for the inputs of ``sim``
+    when they are all connected Reals fed 1:1 from plain FMUs (``plain``: name -> {position in real_values:
+    position in its read buffer}); for any other (None, ..., (transfers, sim)): ``transfer_to``."""
+    items, types = ex._transfers[sim.name]
+    real = sim.connected["Real"]
+    slow = (None, None, None, None, 0, None, None, (ex._transfers[sim.name], sim))
+    if not items or types != ("Real",) or not sim._inputs_are_connected or not _native(sim) \
+            or type(real) is not Batch:
+        return slow
+    pairs = []
+    for tr in items:
+        where = plain.get(tr.src.name)
+        if tr.type != "Real" or not tr.identity or where is None:
+            return slow
+        src = tr.src.groups[0][1]._buf
+        pairs.extend((int(d), src, where[int(s)]) for d, s in zip(tr.dst_idx, tr.src_idx))
+    return (pairs, real._set_raw, sim.adapter.slave.component, real._vr, real.n, real._buf, sim.adapter, None)
+
+
+def run(ex, n0: int, n_last: int) -> int:
+    """Steps n0 .. n_last - 1 of the grid (not the run's last one); returns the next step number (less than
+    n_last when an FMU ended the simulation: ``ex.terminated``)."""
+    from .execution import communication_step
+
+    m = ex.scenario.master
+    t0, h, stop = m.start_time_s, ex.step_s, m.stop_time_s
+    sims = ex.simulators
+    steppers = [_stepper(s) for s in sims]
+    readers = [_reader(s) for s in sims]
+    plain = {r[7].name: {int(p): i for i, p in enumerate(r[7].groups[0][2])} for r in readers if r[0] is not None}
+    slow_read = [r[7] for r in readers if r[0] is None]
+    copiers = [_copier(ex, s, plain) for s in sims]
+    watchers = [o.step_complete for o in ex.observers if type(o).step_complete is not Observer.step_complete]
+    manipulators = [mp for mp in ex.manipulators if not (type(mp) is ScenarioEvents and not mp.pending)]
+    done = 0
+    try:
+        for n in range(n0, n_last):
+            if ex.stop_requested:
+                raise KeyboardInterrupt
+            t = t0 + n * h
+            for mp in manipulators:
+                mp.before_step(ex, t)
+            t_end = min(t0 + (n + 1) * h, stop)
+            hh = communication_step(t_end - t, h)
+            for s in slow_read:
+                s.step_index = ex.steps + 1
+            for adapter, do, comp, name in steppers:
+                if do is None:
+                    status = adapter.do_step(t, hh)
+                else:
+                    adapter.time_s = t
+                    status = fmi2DoStep(do, comp, t, hh)
+                    if status > WARNING:
+                        status = adapter.step_failed(status, t, hh)      # raises unless fmi2Discard
+                    else:
+                        adapter.time_s = t + hh
+                if status == DISCARD:
+                    if ex._ended_by_fmu(name, t, hh):
+                        done += 1
+                        return n + 1
+                    ex._retry_after_discard(name, t, hh, None)      # raises: no state was saved
+            t_read = t + hh
+            for adapter, get, comp, vr, k, buf, batch, sim, copies in readers:
+                if adapter is None:
+                    sim.get_outputs(t_read)
+                    continue
+                status = get(comp, vr, k, buf)
+                if status > WARNING:
+                    adapter.raise_status(batch._get_name, status)
+                if not math.isfinite(sum(buf)):
+                    sim.check_finite(batch, t_read)
+                if copies is not None:
+                    rv = sim.real_values
+                    for p, i in copies:
+                        rv[p] = buf[i]
+            for pairs, put, comp, vr, k, buf, adapter, slow in copiers:
+                if pairs is None:
+                    transfer_to(*slow)
+                    continue
+                for d, src, i in pairs:
+                    buf[d] = src[i]
+                status = put(comp, vr, k, buf)
+                if status > WARNING:
+                    adapter.raise_status("fmi2SetReal", status)
+            t = t_end if t_end - t_read <= 1e-12 * max(1.0, abs(t_end)) else t_read
+            ex.time_s = t
+            ex.steps += 1
+            ex.last_step_s = hh
+            done += 1
+            for cb in watchers:
+                cb(ex, t)
+        return n_last
+    finally:
+        if done:
+            ex.adaptive.steps_taken[1] = ex.adaptive.steps_taken.get(1, 0) + done
