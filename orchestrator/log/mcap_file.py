@@ -27,13 +27,14 @@ MESSAGE_OPCODE = 0x05
 MESSAGE_HEAD_BYTES = _MESSAGE_HEAD.size      # 31: a message record is this plus its data
 _INDEX_HEAD = struct.Struct("<BQHI")          # opcode, record length, channel id, bytes of the (time, offset) pairs
 _MESSAGE_INDEX_OPCODE = 0x07
+ZSTD_LEVEL = 1      # on the logs' JSON chunks: about twice as fast as zstd's default 3, and smaller (docs/performance.md)
 
 
 def _compressor(compression: str):
     if compression == "zstd":
         import zstandard
 
-        return zstandard.ZstdCompressor().compress
+        return zstandard.ZstdCompressor(level=ZSTD_LEVEL).compress
     if compression == "lz4":
         import lz4.frame
 

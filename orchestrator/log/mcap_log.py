@@ -177,6 +177,15 @@ class McapSink:
         if self._pending.full:
             self._write_pending()
 
+    def set_rows(self, tids: list[int], sources: list[np.ndarray]) -> None:
+        """Row topics (``SignalBuffer.set_rows``): ``signal_row`` writes a message on each at once."""
+        self._pending.set_rows(tids, sources)
+
+    def signal_row(self, t: float) -> None:
+        self._pending.put_row(t)
+        if self._pending.full:
+            self._write_pending()
+
     def json(self, tid: int, t: float, obj: dict) -> None:
         self._write_pending()
         self._add(tid, t, record_json({"t": t, **obj}))
@@ -428,6 +437,9 @@ class McapLogger(Observer):
         self._sink = None
         self._tid: dict[str, int] = {}
         self._signal_topics: list = []
+        self._batched = writer != "process"      # the process writer gets every step's arrays piped at once
+        self._rows = False                        # every signal topic a row topic (SignalBuffer.set_rows)
+        self._row_values = 0
         self._strings = StringTopics(())
         self._count = 0
         self._step_tid = None
@@ -461,8 +473,34 @@ class McapLogger(Observer):
     def output_periods(self, ex, sim) -> dict[str, int]:
         return {n: self.period_of(sim.name, n) for n in sim.real_names}
 
+    def _row_sources(self) -> list | None:
+        """The arrays of every signal topic's values when all of them can be row topics (each logged at every
+        logged step, all its FMU's outputs or inputs, few values): a simulator's ``real_values`` and
+        ``input_values`` are the same arrays for the whole run (orchestrator/master/simulator.py)."""
+        from .signal_buffer import SMALL
+
+        sources = []
+        for tid, sim, kind, period, pos in self._signal_topics:
+            if period != self.decimation or pos is not None or not self._batched:
+                return None
+            if kind == "outputs" and not sim._only_real:
+                return None
+            values = sim.real_values if kind == "outputs" else sim.input_values
+            if values.size > SMALL or values.dtype != np.float64 or not values.flags.c_contiguous:
+                return None
+            sources.append(values)
+        return sources
+
     def _write_signals(self, t: float, k: int | None = None):
         sink = self._sink
+        if self._rows:
+            if k is None or k % self.decimation == 0:
+                sink.signal_row(t)
+                self.values_written += self._row_values
+                if self._strings.sims:
+                    self._strings.write(sink, t)
+            sink.end_of_step()
+            return
         for tid, sim, kind, period, pos in self._signal_topics:
             if k is not None and k % period:
                 continue
@@ -563,6 +601,11 @@ class McapLogger(Observer):
         except OSError as exc:            # e.g. disk full or no permission: a clear error, not a traceback
             self._sink = None
             raise CosimError(f"writing the MCAP log {self.path} failed: {exc}") from exc
+        sources = None if self._step_tid is not None else self._row_sources()
+        self._rows = sources is not None
+        if self._rows:
+            self._sink.set_rows([tid for tid, *_ in self._signal_topics], sources)
+            self._row_values = sum(a.size for a in sources)
         for sim in ex.simulators:
             self._json(f"/{sim.name}/parameters", t, param_values[sim.name])
         self._write_signals(t)

@@ -5,6 +5,10 @@ Per topic: the times [s], the values and, for the order of the file, the number 
 most ``SMALL`` values keeps them in a Python list (``ndarray.tolist`` of a few values costs less than a numpy
 row copy); a larger one in a preallocated float64 array of ``rows`` rows. ``full`` says when a topic reached
 its capacity; ``take`` hands over every topic's batch as new arrays (the buffers are reused at once).
+
+*Row topics* (``set_rows``): small topics written together at every logged step from fixed float64
+arrays (e.g. a simulator's ``real_values``); ``put_row`` appends the bytes of all of them to one bytearray
+(about 40 ns an array: no Python float is made), read back with ``np.frombuffer`` when the batch is taken.
 """
 from __future__ import annotations
 
@@ -32,6 +36,32 @@ class SignalBuffer:
                        for m in sizes]
         self.calls = 0
         self.full = False
+        self.set_rows([], [])
+
+    def set_rows(self, tids: list[int], sources: list[np.ndarray]) -> None:
+        """The row topics ``tids`` (each a small topic) and the float64 arrays their values are read from at
+        every ``put_row`` (the same array objects for the whole run, e.g. a simulator's ``real_values``)."""
+        for a in sources:
+            if a.dtype != np.float64 or not a.flags.c_contiguous:
+                raise ValueError("row topic sources must be C-contiguous float64 arrays")
+        self.row_tids = list(tids)
+        self.row_views = [memoryview(a).cast("B") for a in sources]     # bytearray.extend copies them
+        self.row_sizes = [self.topics[tid].m for tid in tids]
+        self.row_cap = min([self.topics[tid].cap for tid in tids], default=1)
+        self.row_t: list[float] = []
+        self.row_k: list[int] = []
+        self.row_bytes = bytearray()
+
+    def put_row(self, t: float) -> None:
+        """One message on every row topic at time ``t`` [s], the values copied from their sources now."""
+        self.row_t.append(t)
+        self.row_k.append(self.calls)
+        self.calls += len(self.row_tids)
+        extend = self.row_bytes.extend
+        for view in self.row_views:
+            extend(view)
+        if len(self.row_t) >= self.row_cap:
+            self.full = True
 
     def put(self, tid: int, t: float, values: np.ndarray) -> None:
         """One message of topic ``tid``: time ``t`` [s] and its float64 values (copied)."""
@@ -50,11 +80,11 @@ class SignalBuffer:
 
     @property
     def empty(self) -> bool:
-        return self.calls == 0
+        return self.calls == 0 and not self.row_t
 
     def take(self) -> list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
         """(tid, call numbers, times [s], values (n, m)) of every topic with messages; the buffers are emptied."""
-        out = []
+        out = self._take_rows()
         for tid, b in enumerate(self.topics):
             if b is None or not b.t:
                 continue
@@ -70,4 +100,21 @@ class SignalBuffer:
             b.t, b.k = [], []
         self.calls = 0
         self.full = False
+        return out
+
+    def _take_rows(self) -> list:
+        n = len(self.row_t)
+        if not n:
+            return []
+        width = sum(self.row_sizes)
+        if len(self.row_bytes) != 8 * n * width:
+            raise ValueError(f"{len(self.row_bytes) // 8} values for {n} rows of {width} signals")
+        block = np.frombuffer(bytes(self.row_bytes), dtype=np.float64).reshape(n, width)
+        t = np.array(self.row_t, dtype=np.float64)
+        base = np.array(self.row_k, dtype=np.int64)
+        out, at = [], 0
+        for c, (tid, m) in enumerate(zip(self.row_tids, self.row_sizes)):
+            out.append((tid, base + c, t, block[:, at:at + m]))
+            at += m
+        self.row_t, self.row_k, self.row_bytes = [], [], bytearray()
         return out
