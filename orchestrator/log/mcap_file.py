@@ -11,8 +11,9 @@ chunks (the spec allows either) and that messages come in two ways:
   builds them for whole batches of steps), with their channel ids, log times and record lengths as arrays;
   the chunk's message indexes are then built with numpy, not per message.
 
-The rare records (header, schema, channel, metadata, attachment, chunk, indexes, statistics, footer) are
-serialised with the ``mcap`` package's record classes, so their layout is that package's.
+The rare records (header, schema, channel, metadata, attachment, indexes, statistics, footer) are
+serialised with the ``mcap`` package's record classes, so their layout is that package's; the chunk record's
+fields are packed here and its compressed data written as it is (no copy).
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ MAGIC = b"\x89MCAP0\r\n"
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")     # opcode, record length, channel id, sequence, log time, publish time
 MESSAGE_OPCODE = 0x05
 MESSAGE_HEAD_BYTES = _MESSAGE_HEAD.size      # 31: a message record is this plus its data
+_CHUNK_HEAD = struct.Struct("<BQQQQII")    # opcode, length, start/end time, uncompressed size, crc, len(compression)
 _INDEX_HEAD = struct.Struct("<BQHI")          # opcode, record length, channel id, bytes of the (time, offset) pairs
 _MESSAGE_INDEX_OPCODE = 0x07
 ZSTD_LEVEL = 1      # on the logs' JSON chunks: about twice as fast as zstd's default 3, and smaller (docs/performance.md)
@@ -191,7 +193,7 @@ class McapFile:
     # -- chunks ----------------------------------------------------------------------------------------
     def _finish_chunk(self) -> None:
         """Write the chunk being built (if it has messages) and its message indexes."""
-        from mcap.records import Chunk, ChunkIndex
+        from mcap.records import ChunkIndex
 
         c = self._chunk
         if c.empty:
@@ -201,11 +203,14 @@ class McapFile:
         ch, lt, off = c.index_arrays()
         packed = self._compress(data) if self._compress is not None else data
         t0, t1 = int(lt.min()), int(lt.max())
-        record = _bytes(Chunk(message_start_time=t0, message_end_time=t1, uncompressed_size=len(data),
-                              uncompressed_crc=zlib.crc32(data), compression=self.compression, data=packed))
+        comp = self.compression.encode()
+        head = _CHUNK_HEAD.pack(0x06, 8 + 8 + 8 + 4 + 4 + len(comp) + 8 + len(packed), t0, t1, len(data),
+                                zlib.crc32(data), len(comp)) + comp + struct.pack("<Q", len(packed))
         start = self._f.tell()
-        self._f.write(record)
-        index_start = start + len(record)
+        self._f.write(head)
+        self._f.write(packed)
+        chunk_length = len(head) + len(packed)
+        index_start = start + chunk_length
         indexes, offsets = [], {}
         for cid in np.unique(ch).tolist():
             sel = ch == cid
@@ -218,7 +223,7 @@ class McapFile:
         index_bytes = b"".join(indexes)
         self._f.write(index_bytes)
         self._chunk_indexes.append(ChunkIndex(
-            message_start_time=t0, message_end_time=t1, chunk_start_offset=start, chunk_length=len(record),
+            message_start_time=t0, message_end_time=t1, chunk_start_offset=start, chunk_length=chunk_length,
             message_index_offsets=offsets, message_index_length=len(index_bytes), compression=self.compression,
             compressed_size=len(packed), uncompressed_size=len(data)))
 

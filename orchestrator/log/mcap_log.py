@@ -177,14 +177,15 @@ class McapSink:
         if self._pending.full:
             self._write_pending()
 
-    def set_rows(self, tids: list[int], sources: list[np.ndarray]) -> None:
-        """Row topics (``SignalBuffer.set_rows``): ``signal_row`` writes a message on each at once."""
+    def row_recorder(self, tids: list[int], sources: list[np.ndarray]):
+        """Row topics (``SignalBuffer.set_rows``) and the function that records one message on each (it
+        returns True when ``write_pending`` should be called)."""
         self._pending.set_rows(tids, sources)
+        return self._pending.row_recorder(self.BATCH_SECONDS)
 
-    def signal_row(self, t: float) -> None:
-        self._pending.put_row(t)
-        if self._pending.full:
-            self._write_pending()
+    def write_pending(self) -> None:
+        """Write (hand over) the signal messages held so far."""
+        self._write_pending()
 
     def json(self, tid: int, t: float, obj: dict) -> None:
         self._write_pending()
@@ -438,7 +439,7 @@ class McapLogger(Observer):
         self._tid: dict[str, int] = {}
         self._signal_topics: list = []
         self._batched = writer != "process"      # the process writer gets every step's arrays piped at once
-        self._rows = False                        # every signal topic a row topic (SignalBuffer.set_rows)
+        self._record = None                       # every signal topic a row topic: SignalBuffer.row_recorder
         self._row_values = 0
         self._strings = StringTopics(())
         self._count = 0
@@ -491,15 +492,23 @@ class McapLogger(Observer):
             sources.append(values)
         return sources
 
+    def _step_rows(self, ex, t):
+        """``step_complete`` when every signal topic is a row topic: one call records the step."""
+        if ex.steps % self.decimation == 0:
+            if self._record(t):
+                self._sink.write_pending()
+            self.values_written += self._row_values
+            if self._strings.sims:
+                self._strings.write(self._sink, t)
+
     def _write_signals(self, t: float, k: int | None = None):
         sink = self._sink
-        if self._rows:
-            if k is None or k % self.decimation == 0:
-                sink.signal_row(t)
-                self.values_written += self._row_values
-                if self._strings.sims:
-                    self._strings.write(sink, t)
-            sink.end_of_step()
+        if self._record is not None:
+            if self._record(t):
+                sink.write_pending()
+            self.values_written += self._row_values
+            if self._strings.sims:
+                self._strings.write(sink, t)
             return
         for tid, sim, kind, period, pos in self._signal_topics:
             if k is not None and k % period:
@@ -602,10 +611,11 @@ class McapLogger(Observer):
             self._sink = None
             raise CosimError(f"writing the MCAP log {self.path} failed: {exc}") from exc
         sources = None if self._step_tid is not None else self._row_sources()
-        self._rows = sources is not None
-        if self._rows:
-            self._sink.set_rows([tid for tid, *_ in self._signal_topics], sources)
+        self._record = None
+        if sources is not None:
+            self._record = self._sink.row_recorder([tid for tid, *_ in self._signal_topics], sources)
             self._row_values = sum(a.size for a in sources)
+            self.step_complete = self._step_rows
         for sim in ex.simulators:
             self._json(f"/{sim.name}/parameters", t, param_values[sim.name])
         self._write_signals(t)

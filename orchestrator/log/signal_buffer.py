@@ -7,8 +7,9 @@ row copy); a larger one in a preallocated float64 array of ``rows`` rows. ``full
 its capacity; ``take`` hands over every topic's batch as new arrays (the buffers are reused at once).
 
 *Row topics* (``set_rows``): small topics written together at every logged step from fixed float64
-arrays (e.g. a simulator's ``real_values``); ``put_row`` appends the bytes of all of them to one bytearray
-(about 40 ns an array: no Python float is made), read back with ``np.frombuffer`` when the batch is taken.
+arrays (e.g. a simulator's ``real_values``); ``row_recorder``'s function appends the bytes of all of them to
+one bytearray (about 40 ns an array: no Python float is made), read back with ``np.frombuffer`` when the
+batch is taken.
 """
 from __future__ import annotations
 
@@ -40,7 +41,7 @@ class SignalBuffer:
 
     def set_rows(self, tids: list[int], sources: list[np.ndarray]) -> None:
         """The row topics ``tids`` (each a small topic) and the float64 arrays their values are read from at
-        every ``put_row`` (the same array objects for the whole run, e.g. a simulator's ``real_values``)."""
+        every recorded row (the same array objects for the whole run, e.g. a simulator's ``real_values``)."""
         for a in sources:
             if a.dtype != np.float64 or not a.flags.c_contiguous:
                 raise ValueError("row topic sources must be C-contiguous float64 arrays")
@@ -48,23 +49,32 @@ class SignalBuffer:
         self.row_views = [memoryview(a).cast("B") for a in sources]     # bytearray.extend copies them
         self.row_sizes = [self.topics[tid].m for tid in tids]
         self.row_cap = min([self.topics[tid].cap for tid in tids], default=1)
-        self.row_t: list[float] = []
-        self.row_k: list[int] = []
+        self.row_t: list[float] = []         # cleared in place by take: row_recorder holds them
         self.row_bytes = bytearray()
+        self._row_started = [0.0]
 
-    def put_row(self, t: float) -> None:
-        """One message on every row topic at time ``t`` [s], the values copied from their sources now."""
-        self.row_t.append(t)
-        self.row_k.append(self.calls)
-        self.calls += len(self.row_tids)
-        extend = self.row_bytes.extend
-        for view in self.row_views:
-            extend(view)
-        if len(self.row_t) >= self.row_cap:
-            self.full = True
+    def row_recorder(self, max_age_s: float):
+        """A function ``record(t)``: one message on every row topic at time ``t`` [s], the values copied from
+        their sources now; it returns True when the batch should be taken (a topic is full, or the first row
+        is ``max_age_s`` of wall time old). Row topics are then the batch's only signal messages."""
+        import time
+
+        times, views, extend, cap = self.row_t, tuple(self.row_views), self.row_bytes.extend, self.row_cap
+        clock, started = time.monotonic, self._row_started
+
+        def record(t: float) -> bool:
+            if not times:
+                started[0] = clock()
+            times.append(t)
+            for view in views:
+                extend(view)
+            return len(times) >= cap or clock() - started[0] >= max_age_s
+        return record
 
     def put(self, tid: int, t: float, values: np.ndarray) -> None:
         """One message of topic ``tid``: time ``t`` [s] and its float64 values (copied)."""
+        if self.row_tids:
+            raise RuntimeError("signal messages of row topics are written with row_recorder only")
         b = self.topics[tid]
         b.t.append(t)
         b.k.append(self.calls)
@@ -111,10 +121,11 @@ class SignalBuffer:
             raise ValueError(f"{len(self.row_bytes) // 8} values for {n} rows of {width} signals")
         block = np.frombuffer(bytes(self.row_bytes), dtype=np.float64).reshape(n, width)
         t = np.array(self.row_t, dtype=np.float64)
-        base = np.array(self.row_k, dtype=np.int64)
+        base = np.arange(n, dtype=np.int64) * len(self.row_tids)
         out, at = [], 0
         for c, (tid, m) in enumerate(zip(self.row_tids, self.row_sizes)):
             out.append((tid, base + c, t, block[:, at:at + m]))
             at += m
-        self.row_t, self.row_k, self.row_bytes = [], [], bytearray()
+        self.row_t.clear()
+        self.row_bytes.clear()
         return out

@@ -1,0 +1,122 @@
+"""The master's fast loop (orchestrator/master/fast_loop.py) against the general step path of the same
+master (``macro_step`` + ``Jacobi.step``): the same logged signals bit for bit, the same events, the same
+errors at the same step — on plain all-Real FMUs (benchmarks/fmus: FMU functions called directly) and on
+the test oscillator (Integer outputs and an unconnected input: the general read and transfer inside the
+loop). The general path is forced by making the fast loop ineligible."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fmus_src.build import FmuRecipe, build_fmu
+from orchestrator import load_scenario, run
+from orchestrator.log.reader import read_messages, read_signals
+from orchestrator.master import fast_loop
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def plain_pair() -> tuple[Path, Path]:
+    out = ROOT / "tests" / "_work" / "fmus"
+    here = ROOT / "benchmarks" / "fmus"
+    osc, _ = build_fmu(FmuRecipe("TrivialOscillator", here / "trivial_oscillator_fmu.py"), out)
+    spring, _ = build_fmu(FmuRecipe("FeedbackSpring", here / "feedback_spring_fmu.py"), out)
+    return osc, spring
+
+
+def _pair_scenario(tmp_path, plain_pair, kc: float, stop: float, extra: str = "") -> Path:
+    osc, spring = plain_pair
+    p = tmp_path / f"pair_{kc:g}.yaml"
+    p.write_text(f"name: pair\ncomponents:\n  osc: {{fmu: {osc}, parameters: {{x0: 1.0}}}}\n"
+                 f"  spring: {{fmu: {spring}, parameters: {{kc: {kc}}}}}\n"
+                 "connections:\n  - {from: osc.x, to: spring.x}\n  - {from: spring.F, to: osc.F}\n"
+                 f"master: {{algorithm: jacobi, step: 1.0e-3, stop_time: {stop}}}\n{extra}")
+    return p
+
+
+def _both(path: Path, tmp_path: Path, monkeypatch):
+    """The run through the fast loop and through the general path; asserts the fast loop ran in the first."""
+    calls = []
+    real_run = fast_loop.run
+
+    def counting(ex, n0, n1):
+        calls.append((n0, n1))
+        return real_run(ex, n0, n1)
+
+    monkeypatch.setattr(fast_loop, "run", counting)
+    s, infos = load_scenario(path)
+    fast = run(s, infos, out_dir=tmp_path / "fast")
+    assert calls, "the fast loop was not used"
+    monkeypatch.setattr(fast_loop, "eligible", lambda ex: False)
+    s, infos = load_scenario(path)
+    general = run(s, infos, out_dir=tmp_path / "general")
+    assert len(calls) == 1
+    return fast, general
+
+
+def _same_logs(a: Path, b: Path, topics: list[str]) -> None:
+    for topic in topics:
+        ta, na, va = read_signals(a, topic)
+        tb, nb, vb = read_signals(b, topic)
+        assert na == nb and np.array_equal(ta, tb) and len(ta) > 1
+        assert va.tobytes() == vb.tobytes(), topic          # bit for bit
+    other = {"/events", "/errors", "/run_status"}
+    assert [m for _, _, m in read_messages(a, other)] == [m for _, _, m in read_messages(b, other)]
+
+
+PAIR_TOPICS = ["/osc/outputs", "/osc/inputs", "/spring/outputs", "/spring/inputs"]
+
+
+def test_plain_pair_logs_bit_identical(tmp_path, plain_pair, monkeypatch):
+    fast, general = _both(_pair_scenario(tmp_path, plain_pair, 0.5, 0.5), tmp_path, monkeypatch)
+    assert fast.ok and general.ok
+    _same_logs(fast.log_path, general.log_path, PAIR_TOPICS)
+    t, _, f = read_signals(fast.log_path, "/spring/outputs")
+    _, _, x_in = read_signals(fast.log_path, "/spring/inputs")
+    _, _, x_out = read_signals(fast.log_path, "/osc/outputs")
+    assert len(t) == 501 and t[-1] == pytest.approx(0.5)
+    assert np.array_equal(f[1:, 0], -0.5 * x_in[:-1, 0])       # F = -kc x of the x given a step before
+    assert np.array_equal(x_in[:, 0], x_out[:, 0])              # Jacobi: given the position of the same step
+
+
+def test_plain_pair_non_finite_stops_at_the_same_step(tmp_path, plain_pair, monkeypatch):
+    # kc < 0 pushes the mass away: x grows ~1.5x a step until the spring's F = -kc x overflows to -inf
+    fast, general = _both(_pair_scenario(tmp_path, plain_pair, -1.0e6, 3.0), tmp_path, monkeypatch)
+    assert fast.status == general.status == "error"
+    assert fast.error == general.error
+    assert "FMU 'spring'" in fast.error and "output 'F'" in fast.error and "non-finite" in fast.error
+    _same_logs(fast.log_path, general.log_path, PAIR_TOPICS)
+    t, _, x = read_signals(fast.log_path, "/osc/outputs")
+    assert np.isfinite(x).all() and t[-1] < 3.0
+    with np.errstate(over="ignore"):        # the step after the last logged one read F = -kc x(last): inf
+        assert np.isinf(1.0e6 * x[-1, 0]) and np.isfinite(1.0e6 * x[-2, 0])
+    status = [m for _, _, m in read_messages(fast.log_path, {"/run_status"})]
+    assert status[-1]["steps"] == len(t) - 1
+
+
+def test_oscillators_general_reads_inside_the_loop(tmp_path, osc_scenario, monkeypatch):
+    path = osc_scenario(algorithm="jacobi", step=0.01, stop=1.0, a_params="{x0: 1.0, nan_at: 0.3}", name="nanj",
+                        extra="events:\n  - {time: 0.2, set: a.mode, value: 2}\n")
+    fast, general = _both(path, tmp_path, monkeypatch)
+    sets = [m for _, _, m in read_messages(fast.log_path, {"/events"}) if m["kind"] == "set"]
+    assert len(sets) == 1 and sets[0]["t"] == pytest.approx(0.2)
+    assert fast.status == general.status == "error" and fast.error == general.error
+    assert "FMU 'a'" in fast.error and "output 'x'" in fast.error and "t = 0.3 s" in fast.error
+    _same_logs(fast.log_path, general.log_path, ["/a/outputs", "/b/outputs", "/a/inputs", "/b/inputs"])
+
+
+def test_fmu_error_mid_run_is_the_same_error(tmp_path, osc_scenario, monkeypatch):
+    path = osc_scenario(algorithm="jacobi", step=0.01, stop=1.0, b_params="{fail_at: 0.5}", name="failj")
+    fast, general = _both(path, tmp_path, monkeypatch)
+    assert fast.status == general.status == "error" and fast.error == general.error
+    assert "FMU 'b'" in fast.error and "fmi2DoStep" in fast.error and "t = 0.5 s" in fast.error
+    _same_logs(fast.log_path, general.log_path, ["/a/outputs", "/b/outputs"])
+
+
+def test_gauss_seidel_does_not_take_the_fast_loop(tmp_path, osc_scenario, monkeypatch):
+    calls = []
+    monkeypatch.setattr(fast_loop, "run", lambda *a: calls.append(a))
+    s, infos = load_scenario(osc_scenario(algorithm="gauss-seidel", stop=0.1, name="gs"))
+    r = run(s, infos, out_dir=tmp_path / "gs")
+    assert r.ok and not calls
