@@ -101,24 +101,27 @@ class _StepTimer:
                 timer.cpu_end = time.process_time()
 
         execution.Execution.finish = ex_finish
-        def timed_log(logger, ex, t):
+        def timed_log(logger, ex, t, hook=None):
             t0 = time.perf_counter()
             try:
-                return timer._orig_log(logger, ex, t)
+                return (hook or timer._orig_log)(logger, ex, t)
             finally:
                 timer.logging += time.perf_counter() - t0
 
         fmu_adapter.FmuAdapter.do_step = timed
+        self._orig_rows = mcap_log.McapLogger._step_rows
         mcap_log.McapLogger.step_complete = timed_log
+        mcap_log.McapLogger._step_rows = lambda logger, ex, t: timed_log(logger, ex, t, timer._orig_rows)
+        self._time_fast_loop()
 
         # the ThreadSink's thread: its CPU time, and of that the zstd chunk compression (which releases the
         # GIL; the rest of the thread's work is Python holding the GIL, i.e. taken from the master's thread)
-        import mcap.writer as mcap_writer
+        from orchestrator.log import mcap_file
 
         self.writer_thread_cpu = self.compress = 0.0
         self.cpu0 = self.cpu_end = None
         self._orig_finished = mcap_log.McapLogger.simulation_finished
-        self._orig_zstd = mcap_writer.zstandard
+        self._orig_compressor = mcap_file._compressor
 
         def finished(logger, ex, t, status, error):
             try:
@@ -126,20 +129,48 @@ class _StepTimer:
             finally:
                 timer.writer_thread_cpu = logger.writer_thread_cpu_s
 
-        class TimedZstd:
-            def __getattr__(self, name):
-                return getattr(timer._orig_zstd, name)
+        def timed_compressor(compression):
+            compress = timer._orig_compressor(compression)
+            if compress is None:
+                return None
 
-            def compress(self, data):
+            def timed_compress(data):
                 t0 = time.thread_time()
                 try:
-                    return timer._orig_zstd.compress(data)
+                    return compress(data)
                 finally:
                     timer.compress += time.thread_time() - t0
+            return timed_compress
 
         mcap_log.McapLogger.simulation_finished = finished
-        mcap_writer.zstandard = TimedZstd()
+        mcap_file._compressor = timed_compressor
         return self
+
+    def _time_fast_loop(self):
+        """The master's fast loop calls the FMUs' library functions directly: time those calls too."""
+        from orchestrator.master import fast_loop
+
+        timer = self
+        self._fast = (fast_loop.fmi2DoStep, fast_loop._reader, fast_loop._copier)
+
+        def timed_fn(fn):
+            def call(*args):
+                t0 = time.perf_counter()
+                try:
+                    return fn(*args)
+                finally:
+                    timer.total += time.perf_counter() - t0
+            return call
+
+        def with_timed(make, i):
+            def made(*args):
+                item = make(*args)
+                return item if item[i] is None else (*item[:i], timed_fn(item[i]), *item[i + 1:])
+            return made
+
+        fast_loop.fmi2DoStep = timed_fn(self._fast[0])
+        fast_loop._reader = with_timed(self._fast[1], 1)
+        fast_loop._copier = with_timed(self._fast[2], 1)
 
     def __exit__(self, *exc):
         from orchestrator.fmi import fmu_adapter
@@ -150,9 +181,12 @@ class _StepTimer:
         fmu_adapter.Batch.get, fmu_adapter.Batch.set = self._orig_get, self._orig_set
         mcap_log.McapLogger.step_complete = self._orig_log
         mcap_log.McapLogger.simulation_finished = self._orig_finished
-        import mcap.writer as mcap_writer
+        mcap_log.McapLogger._step_rows = self._orig_rows
+        from orchestrator.log import mcap_file
+        from orchestrator.master import fast_loop
 
-        mcap_writer.zstandard = self._orig_zstd
+        mcap_file._compressor = self._orig_compressor
+        fast_loop.fmi2DoStep, fast_loop._reader, fast_loop._copier = self._fast
         from orchestrator.master import execution
 
         execution.Execution.run_steps = self._orig_steps

@@ -121,7 +121,7 @@ class McapFile:
         channel = Channel(id=len(self._channels) + 1, topic=topic, message_encoding=message_encoding,
                           schema_id=schema_id, metadata={})
         self._channels.append(channel)
-        self._counts = np.zeros(len(self._channels) + 1, dtype=np.int64)
+        self._counts = np.append(self._counts, 0)
         self._f.write(_bytes(channel))
         return channel.id
 

@@ -29,11 +29,17 @@ GUID, model name, file, sha256 of the FMU file), ``run`` (algorithm, step, start
 Chunks are zstd (or lz4) compressed; the writer closes the current chunk and flushes the file at least every
 ``flush_interval`` seconds of wall time, so a killed run leaves a file whose messages up to the last flush
 can be read (``orchestrator.log.reader`` tolerates the missing end; so does ``mcap``'s StreamReader up to the cut).
-By default (``logging.writer: thread``) the master's thread renders each message's JSON and a background
-thread adds the records, compresses the chunks (zstd releases the GIL) and writes the file (``ThreadSink``);
-``inline`` does all of it in the master's thread (``McapSink``); with ``process`` a child process renders and
-writes (``ProcessSink``): the master only packs each step's float64 arrays into one buffer and pipes it; if
-the master dies, the writer finishes the file with what it received.
+Signal messages are not rendered one by one: each step's values are copied into a ``SignalBuffer``
+(float64 rows; with every topic small and logged every step, one ``row_recorder`` call a step), and a batch
+of at most ``BATCH_SECONDS`` of wall time (or a full buffer) is turned into message records at once
+(``build_records``, orchestrator/log/signal_batch.py: the same JSON bytes as ``SignalMessage.render``) and
+written with their message indexes by ``McapFile`` (orchestrator/log/mcap_file.py); any other record writes
+the batch first, so the file keeps the order the records were given in.
+By default (``logging.writer: thread``) the master's thread only fills the buffer, and a background thread
+builds the batches' records, compresses the chunks (zstd releases the GIL) and writes the file
+(``ThreadSink``); ``inline`` does all of it in the master's thread (``McapSink``); with ``process`` a child
+process renders and writes (``ProcessSink``): the master only packs each step's float64 arrays into one
+buffer and pipes it; if the master dies, the writer finishes the file with what it received.
 
 JSON was measured against protobuf in benchmarks/master_overhead.py (docs/performance.md).
 """
