@@ -12,6 +12,8 @@ from fmus_src.build import FmuRecipe, build_fmu
 from orchestrator import load_scenario, run
 from orchestrator.log.reader import read_messages, read_signals
 from orchestrator.master import fast_loop
+from tests.segfault_fmu import segfault_fmu  # noqa: F401  (fixture)
+from tests.test_bad_input_run import _assert_crash_reported, cosim, env  # noqa: F401  (env: fixture)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -120,3 +122,16 @@ def test_gauss_seidel_does_not_take_the_fast_loop(tmp_path, osc_scenario, monkey
     s, infos = load_scenario(osc_scenario(algorithm="gauss-seidel", stop=0.1, name="gs"))
     r = run(s, infos, out_dir=tmp_path / "gs")
     assert r.ok and not calls
+
+
+def test_segfault_in_the_fast_loop_is_reported_as_in_a_step(segfault_fmu, tmp_path, env):  # noqa: F811
+    """A supervised run (``cosim run``) steps through the crash guard's breadcrumb: a crash inside fmi2DoStep
+    in the fast loop is named as one, with the time and the advice (as on the general path)."""
+    p = tmp_path / "seg.yaml"
+    p.write_text(f"name: seg\ncomponents:\n  crash:\n    fmu: {segfault_fmu}\n    isolation: none\n"
+                 "    parameters: {crash_time: 0.05}\nmaster: {algorithm: jacobi, step: 0.001, stop_time: 0.2}\n"
+                 "logging: {flush_interval: 0.01}\n")
+    out = tmp_path / "o"
+    r = cosim(env, "run", p, "--out", out, "-q")
+    outputs = _assert_crash_reported(r, out)
+    assert outputs and outputs[0]["t"] == 0.0

@@ -47,9 +47,13 @@ def _plain(sim) -> bool:
 
 
 def _stepper(sim):
-    """(adapter, fmi2DoStep function or None for adapter.do_step, component, name)."""
+    """(adapter, fmi2DoStep function or None for adapter.do_step, component, name). An adapter whose
+    ``do_step`` is wrapped (the crash guard's breadcrumb of a supervised run: master/crash_guard.py) is
+    stepped through it."""
     a = sim.adapter
-    return (a, a._do_step_raw, a.slave.component, sim.name) if _native(sim) else (a, None, None, sim.name)
+    if _native(sim) and "do_step" not in vars(a):
+        return (a, a._do_step_raw, a.slave.component, sim.name)
+    return (a, None, None, sim.name)
 
 
 def _reader(sim):
