@@ -77,6 +77,8 @@ class _Chunk:
         ch = np.concatenate([p[0] for p in parts]).astype(np.int64)
         lt = np.concatenate([p[1] for p in parts]).astype(np.int64)
         off = np.concatenate([p[2] for p in parts]).astype(np.int64)
+        if not self.single:              # the bulk parts were appended in file order
+            return ch, lt, off
         order = np.argsort(off, kind="stable")
         return ch[order], lt[order], off[order]
 
@@ -211,15 +213,16 @@ class McapFile:
         self._f.write(packed)
         chunk_length = len(head) + len(packed)
         index_start = start + chunk_length
-        indexes, offsets = [], {}
-        for cid in np.unique(ch).tolist():
-            sel = ch == cid
-            pairs = np.empty((int(sel.sum()), 2), dtype="<u8")
-            pairs[:, 0] = lt[sel]
-            pairs[:, 1] = off[sel]
-            offsets[cid] = index_start + sum(len(b) for b in indexes)
-            indexes.append(_INDEX_HEAD.pack(_MESSAGE_INDEX_OPCODE, 6 + pairs.nbytes, cid, pairs.nbytes)
-                           + pairs.tobytes())
+        indexes, offsets, at = [], {}, index_start
+        by_channel = np.argsort(ch, kind="stable")          # each channel's messages in file order
+        pairs = np.empty((len(ch), 2), dtype="<u8")
+        pairs[:, 0], pairs[:, 1] = lt[by_channel], off[by_channel]
+        cids, first = np.unique(ch[by_channel], return_index=True)
+        for cid, a, b in zip(cids.tolist(), first.tolist(), first[1:].tolist() + [len(ch)]):
+            body = pairs[a:b].tobytes()
+            offsets[cid] = at
+            indexes.append(_INDEX_HEAD.pack(_MESSAGE_INDEX_OPCODE, 6 + len(body), cid, len(body)) + body)
+            at += len(indexes[-1])
         index_bytes = b"".join(indexes)
         self._f.write(index_bytes)
         self._chunk_indexes.append(ChunkIndex(
