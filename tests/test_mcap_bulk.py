@@ -17,7 +17,7 @@ from orchestrator.log.signal_batch import BatchTopic, build_records
 from orchestrator.log.signal_buffer import SignalBuffer
 from orchestrator.log.signal_json import SignalMessage
 
-NAMES = [["x", "v"], ["F"], ["a", "b", 'c[1].y"q'], []]
+NAMES = [["x", "v"], ["F"], ["a", "b", 'c[1].y"q'], [], [f"node[{k}].w" for k in range(40)]]
 
 
 def _topics(names=NAMES):
@@ -52,11 +52,12 @@ def test_records_are_the_per_message_records_byte_for_byte(layout):
     n = 300
     t = rng.random(n).cumsum() * 1e-3
     values = [_values(rng, n, len(nm)) for nm in NAMES]
-    order = {"interleaved": [0, 1, 2, 3], "permuted": [2, 0, 3, 1], "decimated": [0, 1, 2, 3]}[layout]
-    plan = [(k, c) for k in range(n) for c in order if layout != "decimated" or c != 2 or k % 3 == 0]
-    keys = {c: [i for i, (_, cc) in enumerate(plan) if cc == c] for c in range(4)}
-    steps = {c: [k for k, cc in plan if cc == c] for c in range(4)}
-    rows = [(np.array(keys[c]), t[steps[c]], values[c][steps[c]]) for c in range(4)]
+    order = {"interleaved": [0, 1, 2, 3, 4], "permuted": [2, 0, 4, 3, 1], "decimated": [0, 1, 2, 3, 4]}[layout]
+    every = {2: 3, 4: 2} if layout == "decimated" else {}
+    plan = [(k, c) for k in range(n) for c in order if k % every.get(c, 1) == 0]
+    keys = {c: [i for i, (_, cc) in enumerate(plan) if cc == c] for c in range(len(NAMES))}
+    steps = {c: [k for k, cc in plan if cc == c] for c in range(len(NAMES))}
+    rows = [(np.array(keys[c]), t[steps[c]], values[c][steps[c]]) for c in range(len(NAMES))]
     blob, channels, times_ns, lengths = build_records(_topics(), rows, 41)
     ref = _reference(plan, NAMES, t, values, 41)
     assert blob == b"".join(ref)
@@ -93,7 +94,7 @@ def _write_file(chunk_size: int, compression: str = "zstd"):
     f.add_metadata("run", {"k": "v"})
     f.add_attachment(0, 0, "a.txt", "text/plain", b"hello")
     sid = f.register_schema("s", "jsonschema", b"{}")
-    for topic in ("/a", "/b", "/c", "/d", "/events"):
+    for topic in ("/a", "/b", "/c", "/d", "/e", "/events"):
         f.register_channel(topic, "json", sid)
     written, step = [], 0
     for batch in range(6):
@@ -101,16 +102,16 @@ def _write_file(chunk_size: int, compression: str = "zstd"):
         t = (step + np.arange(n)) * 1e-3
         step += n
         values = [_values(rng, n, len(nm)) for nm in NAMES]
-        rows = [(np.arange(n) * 4 + c, t, values[c]) for c in range(4)]
+        rows = [(np.arange(n) * len(NAMES) + c, t, values[c]) for c in range(len(NAMES))]
         blob, channels, times_ns, lengths = build_records(_topics(), rows, f.sequence)
         f.sequence += len(lengths)
         f.add_records(blob, channels, times_ns, lengths)
         for k in range(n):
-            for c in range(4):
+            for c in range(len(NAMES)):
                 written.append((c + 1, int(round(t[k] * 1e9)), SignalMessage(NAMES[c]).render(t[k], values[c][k])))
         ev = json.dumps({"t": float(t[-1]), "kind": "x"}).encode()
-        f.add_message(5, int(round(t[-1] * 1e9)), ev, int(round(t[-1] * 1e9)))
-        written.append((5, int(round(t[-1] * 1e9)), ev))
+        f.add_message(6, int(round(t[-1] * 1e9)), ev, int(round(t[-1] * 1e9)))
+        written.append((6, int(round(t[-1] * 1e9)), ev))
         if batch == 2:
             f.flush()
     f.finish()
@@ -124,10 +125,10 @@ def test_file_reads_back_with_mcap_summary_and_indexes(chunk_size, compression):
     reader = SeekingReader(io.BytesIO(data), validate_crcs=True)
     summary = reader.get_summary()
     st = summary.statistics
-    assert st.message_count == len(written) and st.channel_count == 5 and st.schema_count == 1
+    assert st.message_count == len(written) and st.channel_count == 6 and st.schema_count == 1
     assert st.attachment_count == 1 and st.metadata_count == 1 and st.chunk_count == len(summary.chunk_indexes)
     assert st.message_start_time == min(w[1] for w in written) and st.message_end_time == max(w[1] for w in written)
-    assert dict(st.channel_message_counts) == {c: sum(1 for w in written if w[0] == c) for c in range(1, 6)}
+    assert dict(st.channel_message_counts) == {c: sum(1 for w in written if w[0] == c) for c in range(1, 7)}
     # in file order (stream reader: every record, chunk CRCs checked) and through the indexes
     stream = [(m.channel_id, m.log_time, m.data) for m in StreamReader(io.BytesIO(data), skip_magic=False).records
               if type(m).__name__ == "Message"]

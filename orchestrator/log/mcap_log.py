@@ -179,9 +179,9 @@ class McapSink:
         self._pending_since = time.monotonic()
 
     def signal(self, tid: int, t: float, values) -> None:
-        self._pending.put(tid, t, values)
-        if self._pending.full:
+        if self._pending.at_capacity(tid):       # (a step with more messages than usual on this topic)
             self._write_pending()
+        self._pending.put(tid, t, values)
 
     def row_recorder(self, tids: list[int], sources: list[np.ndarray]):
         """Row topics (``SignalBuffer.set_rows``) and the function that records one message on each (it
@@ -198,8 +198,9 @@ class McapSink:
         self._add(tid, t, record_json({"t": t, **obj}))
 
     def end_of_step(self) -> None:
-        """The records of one communication step are complete: the batch is written when it is old enough."""
-        if time.monotonic() - self._pending_since >= self.BATCH_SECONDS:
+        """The records of one communication step are complete: the batch is written when a topic is full or
+        the batch is old enough."""
+        if self._pending.full or time.monotonic() - self._pending_since >= self.BATCH_SECONDS:
             self._write_pending()
 
     def flush(self, wait: bool = False) -> None:

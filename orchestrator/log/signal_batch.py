@@ -67,14 +67,41 @@ def _lengths(tokens: list[bytes]) -> np.ndarray:
     return np.fromiter(map(len, tokens), dtype=np.int64, count=len(tokens))
 
 
+JOIN_ABOVE = 16      # topics with more values: each message's text joined on its own (cache-friendly)
+
+
 class BatchTopic:
-    """One signal topic's constant parts: channel id, the key texts ``,"name":`` and their lengths."""
+    """One signal topic's constant parts: channel id, the key texts ``,"name":`` and their lengths. A topic
+    of at most ``JOIN_ABOVE`` values puts its pieces in the batch by column (one slice assignment per key and
+    batch); a larger one joins each message's text first (one join per message, as ``SignalMessage``)."""
 
     def __init__(self, channel_id: int, keys: list[bytes]):
         self.channel_id = channel_id
         self.keys = keys                                   # b',"cp[1].x":' ... (SignalMessage's fixed text)
         self.fixed_bytes = len(_OPEN) + sum(len(k) for k in keys) + 1      # + the closing "}"
-        self.pieces = 2 * len(keys) + 3                    # head+{"t":, t, (key, value)*, }
+        self.joined = len(keys) > JOIN_ABOVE
+        self.pieces = 2 if self.joined else 2 * len(keys) + 3   # head+{"t":, then the rest or its pieces
+        if self.joined:
+            self._parts = [b""] * (2 * len(keys) + 2)      # t, key, value, ..., key, value, }
+            self._parts[1:2 * len(keys):2] = keys
+            self._parts[-1] = b"}"
+
+    def joined_texts(self, tt: list[bytes], vt: list[bytes]) -> list[bytes]:
+        """Each message's text after ``{"t":`` (time, keys and values, ``}``) of a joined topic."""
+        parts, m, join = self._parts, len(self.keys), b"".join
+        out = []
+        for i, t in enumerate(tt):
+            parts[0] = t
+            parts[2::2] = vt[i * m:(i + 1) * m]
+            out.append(join(parts))
+        return out
+
+
+def _objects(items: list) -> np.ndarray:
+    """A numpy object array of the given objects (bytes stay bytes, not a fixed-width string array)."""
+    out = np.empty(len(items), dtype=object)
+    out[:] = items
+    return out
 
 
 def build_records(topics: list[BatchTopic], rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
@@ -106,13 +133,20 @@ def build_records(topics: list[BatchTopic], rows: list[tuple[np.ndarray, np.ndar
         pos = position[k:k + n]
         at = starts[pos]
         tt, vt, data_len = _texts(tp, t, vals)
-        slots[at + 1] = tt
-        for j, key in enumerate(tp.keys):
-            slots[at + 2 + 2 * j] = key
-            slots[at + 3 + 2 * j] = vt[j::len(tp.keys)]
-        slots[at + tp.pieces - 1] = b"}"
+        m = len(tp.keys)
+        if tp.joined:
+            slots[at + 1] = _objects(tp.joined_texts(tt, vt))
+        elif m:
+            slots[at + 1] = _objects(tt)
+            cols = at[:, None] + 2 * np.arange(m)[None, :]
+            slots[cols + 2] = _objects(tp.keys)[None, :]
+            slots[cols + 3] = _objects(vt).reshape(n, m)
+        else:
+            slots[at + 1] = _objects(tt)
+        if not tp.joined:
+            slots[at + tp.pieces - 1] = b"}"
         ns = _ns(t)
-        slots[at] = _heads(tp, data_len, first_sequence + pos, ns)
+        slots[at] = _objects(_heads(tp, data_len, first_sequence + pos, ns))
         lengths[pos], times_ns[pos], channels[pos] = data_len + MESSAGE_HEAD_BYTES, ns, tp.channel_id
         k += n
     return b"".join(slots.tolist()), channels, times_ns, lengths
@@ -150,11 +184,14 @@ def _same_steps(used, first_sequence: int):
     for i, (tp, (_, t, vals)) in enumerate(used):
         m = len(tp.keys)
         _, vt, data_len = _texts(tp, t, vals, tt, t_len)
-        slots[at + 1::stride] = tt
-        for j, key in enumerate(tp.keys):
-            slots[at + 2 + 2 * j::stride] = [key] * n
-            slots[at + 3 + 2 * j::stride] = vt[j::m]
-        slots[at + tp.pieces - 1::stride] = [b"}"] * n
+        if tp.joined:
+            slots[at + 1::stride] = tp.joined_texts(tt, vt)
+        else:
+            slots[at + 1::stride] = tt
+            for j, key in enumerate(tp.keys):
+                slots[at + 2 + 2 * j::stride] = [key] * n
+                slots[at + 3 + 2 * j::stride] = vt[j::m]
+            slots[at + tp.pieces - 1::stride] = [b"}"] * n
         slots[at::stride] = _heads(tp, data_len, first_sequence + i + n_topics * np.arange(n), ns)
         lengths[:, i] = data_len + MESSAGE_HEAD_BYTES
         at += tp.pieces

@@ -4,7 +4,9 @@ Per topic: the times [s], the values and, for the order of the file, the number 
 (one counter over all topics, so the batch is written in the order the messages were given). A topic of at
 most ``SMALL`` values keeps them in a Python list (``ndarray.tolist`` of a few values costs less than a numpy
 row copy); a larger one in a preallocated float64 array of ``rows`` rows. ``full`` says when a topic reached
-its capacity; ``take`` hands over every topic's batch as new arrays (the buffers are reused at once).
+its capacity (the caller takes the batch at the end of the step, so that batches hold whole steps; a put
+into a topic at capacity must take it first: ``at_capacity``); ``take`` hands over every topic's batch as
+new arrays (the buffers are reused at once).
 
 *Row topics* (``set_rows``): small topics written together at every logged step from fixed float64
 arrays (e.g. a simulator's ``real_values``); ``row_recorder``'s function appends the bytes of all of them to
@@ -32,9 +34,10 @@ class _Topic:
 class SignalBuffer:
     """Buffers of the signal topics ``sizes[tid]`` (values per message; None: not a signal topic)."""
 
-    def __init__(self, sizes: list[int | None], batch_values: int = 1 << 16, batch_steps: int = 4096):
-        self.topics = [None if m is None else _Topic(m, max(1, min(batch_steps, batch_values // max(m, 1))))
-                       for m in sizes]
+    def __init__(self, sizes: list[int | None], batch_values: int = 1 << 15, batch_steps: int = 4096):
+        per_step = max(1, sum(m for m in sizes if m is not None))      # a batch of about batch_values values
+        cap = max(1, min(batch_steps, batch_values // per_step))
+        self.topics = [None if m is None else _Topic(m, cap) for m in sizes]
         self.calls = 0
         self.full = False
         self.set_rows([], [])
@@ -87,6 +90,11 @@ class SignalBuffer:
             b.rows[len(b.t) - 1] = values
         if len(b.t) >= b.cap:
             self.full = True
+
+    def at_capacity(self, tid: int) -> bool:
+        """Whether topic ``tid`` holds as many messages as it can (take the batch before the next put)."""
+        b = self.topics[tid]
+        return len(b.t) >= b.cap
 
     @property
     def empty(self) -> bool:
