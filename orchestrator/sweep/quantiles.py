@@ -35,6 +35,32 @@ def bootstrap_interval(x, q: float, level: float, resamples: int, seed) -> tuple
     return float(lo), float(hi)
 
 
+def order_statistic_ranks(n: int, q: float, level: float) -> tuple[int | None, int | None]:
+    """1-based ranks (l, u) of the distribution-free interval [X_(l), X_(u)] of the q-quantile from n
+    independent draws (Hahn & Meeker 1991, sec. 5.2): with B ~ Binomial(n, q) the number of draws at or below
+    the quantile, X_(l) <= x_q <= X_(u) whenever l <= B <= u - 1, so the coverage P(l <= B <= u - 1) >= level
+    for every continuous distribution. l is the largest rank with P(B <= l - 1) <= (1 - level)/2, u the
+    smallest with P(B >= u) <= (1 - level)/2; None where no rank in 1..n qualifies (that end is open)."""
+    from scipy.stats import binom
+    a = (1 - level) / 2
+    k = np.arange(n + 1)
+    cdf = binom.cdf(k, n, q)                           # cdf[j] = P(B <= j)
+    lows = np.nonzero(cdf[:n] <= a)[0]                 # l - 1 = j with P(B <= j) <= a
+    highs = np.nonzero(cdf[:n] >= 1 - a)[0]            # u - 1 = j with P(B >= j + 1) <= a
+    return (int(lows[-1]) + 1 if lows.size else None, int(highs[0]) + 1 if highs.size else None)
+
+
+def order_statistic_interval(x, q: float, level: float) -> tuple[float, float]:
+    """The distribution-free interval of the q-quantile of ``x`` (order_statistic_ranks); nan at an open end
+    (too few samples for that tail: the upper end of P99 needs n >= log((1 - level)/2) / log(0.99), 299 at
+    90 %)."""
+    x = np.sort(np.asarray(x, dtype=float))
+    if x.size < 1:
+        return (float("nan"), float("nan"))
+    lo, hi = order_statistic_ranks(x.size, q, level)
+    return (float(x[lo - 1]) if lo else float("nan"), float(x[hi - 1]) if hi else float("nan"))
+
+
 def binomial_interval(k: int, n: int, level: float) -> tuple[float, float]:
     """Clopper-Pearson interval of a probability from k successes in n trials."""
     from scipy.stats import beta
