@@ -6,7 +6,8 @@ Variables:
   ``primary.kz``, ``track.cant_m``, ``model.speed``, ...) with unit and description (defaults: the bundled
   ETR 500 file), ``model.wheel_rail_contact`` (Boolean; false = no wheel-rail contact, for tests),
   ``model.backend`` (String: "compiled", the default, or "numpy"; ``model.backend_in_use`` reads back what
-  runs), and the
+  runs), ``contact.ground_friction`` (mu_g of ``ContactParameters``: derailed wheels and axle parts on the
+  flat ground), and the
   initial state ``initial.start`` (0 equilibrium, 1 nominal, 2 derailed) with ``initial.lateral_offset``
   (m), ``initial.yaw`` (rad), ``initial.lateral_speed`` (m/s) for the derailed start (defaults: those of
   ``vehicle_component.initial_state.derailed_state``);
@@ -37,8 +38,16 @@ from pythonfmu.enums import Fmi2Status
 
 from dcw_fmu_support import FastReals, report_errors, add_bool, add_int, add_real
 from vehicle_component import VehicleModel, load_vehicle_parameters
+from vehicle_component.contact.params import ContactParameters
 
 N_CP = 32                     # control points of the vehicle (vehicle_component.topology; checked at build)
+# contact parameters of the FMU: name -> (ContactParameters field, unit, description); the vehicle's
+# prototype is built without the contact tables, so they are declared here
+CONTACT_PARAMETERS = {
+    "contact.ground_friction": ("ground_friction", None, "mu_g: Coulomb friction of derailed wheels and axle parts "
+                                "on the flat ground (track.structure = 0; with 1 the ballast's is "
+                                "track.ballast.wheel_friction); assumed within 0.3-0.5 (ContactParameters)"),
+}
 START_MODES = ("equilibrium", "nominal", "derailed")
 BACKENDS = ("compiled", "numpy")           # model.backend -> VehicleModel(backend="c" / "numpy")
 _UNIT_RULES = [
@@ -97,6 +106,11 @@ class Vehicle(Fmi2Slave):
                      else f"{desc}; unit {unit}",
                      getter=(lambda n=name: self.overrides.get(n, self.param_values[n])),
                      setter=(lambda v, n=name: self.overrides.__setitem__(n, float(v))), variability="fixed")
+        cdef = ContactParameters()
+        for name, (field, unit, desc) in CONTACT_PARAMETERS.items():
+            add_real(self, name, "parameter", unit, desc, variability="fixed",
+                     getter=(lambda n=name, f=field: self.overrides.get(n, getattr(cdef, f))),
+                     setter=(lambda v, n=name: self.overrides.__setitem__(n, float(v))))
         add_bool(self, "model.wheel_rail_contact", "parameter", "wheel-rail contact on (false: none, for tests)",
                  getter=lambda: self.wheel_rail_contact, setter=lambda v: setattr(self, "wheel_rail_contact", bool(v)),
                  variability="fixed")
@@ -193,6 +207,9 @@ class Vehicle(Fmi2Slave):
         model = VehicleModel(params, contact="default" if self.wheel_rail_contact else None,
                              backend="numpy" if self.backend == "numpy" else "auto")
         for name, value in self.overrides.items():
+            if name in CONTACT_PARAMETERS and model.contact is None:
+                raise ValueError(f"Vehicle.fmu: {name} = {value} is set, but model.wheel_rail_contact = false "
+                                 "builds no contact to apply it to; set one or the other")
             model.set_parameter(name, value)
         model.initialize(start=START_MODES[self.start_mode],
                          **(self.init_opts if START_MODES[self.start_mode] == "derailed" else {}))
