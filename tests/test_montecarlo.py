@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.stats import norm
+from scipy.stats import binom, norm
 
 from fmus_src.build import FmuRecipe, build_fmu
 from orchestrator import ScenarioError
@@ -65,10 +65,21 @@ def test_quantiles_and_their_intervals_contain_the_exact_values(tmp_path, load_f
     p = s[("", "P(impact)")]
     assert float(p["low"]) <= 0.75 <= float(p["high"])
     struck = [float(r["peak_impact_force_N"]) for r in rows if r["struck"] == "true"]
+    fields = {"F": "peak_impact_force_N", "M_tot": "peak_M_tot_Nm", "M*": "peak_M_star_Nm_per_m"}
     for (name, q), exact in EXACT.items():
         x = s[("", f"{name} P{round(q * 100)}")]
-        est, lo, hi = float(x["estimate"]), float(x["low"]), float(x["high"])
+        est = float(x["estimate"])
+        lo, hi = (float(x["low"]) if x["low"] else -math.inf), (float(x["high"]) if x["high"] else math.inf)
         assert lo <= est <= hi and lo <= exact <= hi, (name, q, lo, est, exact, hi)
+        assert float(x["boot_low"]) <= est <= float(x["boot_high"])
+        # the order statistics of the binomial rule, found here by brute force over all rank pairs
+        y = sorted(float(r[fields[name]]) for r in rows if r["struck"] == "true")
+        k = len(y)
+        cdf = binom.cdf(np.arange(k + 1), k, q)
+        ls = [i for i in range(1, k + 1) if cdf[i - 1] <= 0.05]
+        us = [i for i in range(1, k + 1) if 1 - cdf[i - 1] <= 0.05]
+        assert lo == (y[max(ls) - 1] if ls else -math.inf) and hi == (y[min(us) - 1] if us else math.inf)
+    assert s[("", "F P95")]["high"] == "" and 0.95 ** len(struck) > 0.05    # 48 struck: no finite upper end
     assert float(s[("", "F P95")]["estimate"]) == pytest.approx(np.quantile(struck, 0.95), rel=1e-12)
     md = (tmp_path / "out" / "design_loads.md").read_text()
     assert "P(impact)" in md and "Spearman" in md and "P95 of F against the number of samples" in md
@@ -152,3 +163,73 @@ def test_sample_values_follow_their_distributions(tmp_path, load_fmu):
     assert tags.count(0.0) == tags.count(1.0) == 512
     again = parse_sweep(load_model_sweep(tmp_path, load_fmu, n=1024, seed=3))
     assert [c.values for c in again.cases] == [c.values for c in spec.cases]
+
+
+def _labelled(path, sets: str, extra: str = ""):
+    """The load-model sweep with wall.a and wall.b replaced by one labelled input ``ab`` writing ``sets``."""
+    text = path.read_text().replace("    wall.a: {uniform: [0.0, 1.0]}\n    wall.b: {normal: [0.0, 0.5]}\n",
+                                    "    ab:\n      uniform: [0.0, 1.0]\n      sets:\n" + sets + extra)
+    assert "ab:" in text
+    path.write_text(text)
+    return path
+
+
+def test_one_input_writes_several_keys_consistently(tmp_path, load_fmu):
+    path = _labelled(load_model_sweep(tmp_path, load_fmu, n=16),
+                     "        wall.a: value\n        wall.b: {scale: 2.0, offset: -1.0}\n")
+    spec = parse_sweep(path)
+    for c in spec.cases:
+        v = c.sampled["ab"]
+        assert c.values["wall.a"] == v and c.values["wall.b"] == 2.0 * v - 1.0 and "ab" not in c.values
+    res = run_sweep(path, tmp_path / "out", workers=1, progress=False)
+    assert res.ok, [r.error for r in res.rows if r.error]
+    rows = _read(tmp_path / "out" / "samples.csv")
+    assert list(rows[0])[4:6] == ["ab", "wall.tag"]            # the label is the input's column
+    for r in rows:                     # the FMU saw a = v and b = 2 v - 1: its closed-form loads of them
+        v = float(r["ab"])
+        assert float(r["peak_impact_force_N"]) == pytest.approx(1e6 * max(0.0, v - 0.25), rel=1e-12, abs=1e-6)
+        if v > 0.25:
+            assert float(r["peak_M_tot_Nm"]) == pytest.approx(1e5 * math.exp(2.0 * v - 1.0), rel=1e-12)
+
+
+@pytest.mark.parametrize("sets, extra, message", [
+    ("        wall.a: value\n", "    wall.a: {uniform: [0.0, 1.0]}\n",
+     "samples: 'wall.a' is written by input 'ab' (line {ab}) and by input 'wall.a'"),
+    ("        wall.a: {scale: 0.0}\n", "", "samples: input 'ab': sets 'wall.a' must be 'value' or {scale: s"),
+    ("        wall.a: twice\n", "", "samples: input 'ab': sets 'wall.a' must be 'value'"),
+    ("        a: value\n", "", "samples: input 'ab': sets key 'a' must be component.variable"),
+    ("        {}\n", "", "samples: input 'ab': 'sets' must map component.variable keys"),
+])
+def test_sets_errors_name_the_line(tmp_path, load_fmu, sets, extra, message):
+    path = _labelled(load_model_sweep(tmp_path, load_fmu), sets, extra)
+    lines = path.read_text().splitlines()
+    ab = next(i + 1 for i, ln in enumerate(lines) if ln.strip() == "ab:")
+    with pytest.raises(ScenarioError) as e:
+        parse_sweep(path)
+    msgs = [str(p) for p in e.value.problems]
+    assert any(message.replace("{ab}", str(ab)) in m for m in msgs), msgs
+
+
+def test_sets_label_rules(tmp_path, load_fmu):
+    path = load_model_sweep(tmp_path, load_fmu, layouts="cases:\n  - {name: A, set: {wall.b: 0.1}}\n")
+    text = path.read_text()
+    path.write_text(text.replace("    wall.b: {normal: [0.0, 0.5]}\n", "")
+                    .replace("    wall.tag: {choice: [0.0, 1.0]}\n",
+                             "    wall.tag:\n      choice: [0.0, 1.0]\n      sets: {wall.b: {offset: 1.0}}\n"))
+    with pytest.raises(ScenarioError) as e:
+        parse_sweep(path)
+    msgs = [str(p) for p in e.value.problems]
+    assert any("input 'wall.tag' has 'sets', so it is named by a label without a dot" in m for m in msgs), msgs
+    path.write_text(text.replace("    wall.b: {normal: [0.0, 0.5]}\n", "")
+                    .replace("    wall.tag: {choice: [0.0, 1.0]}\n",
+                             "    tag:\n      choice: [0.0, 1.0]\n      sets: {wall.b: {offset: 1.0}}\n"))
+    with pytest.raises(ScenarioError) as e:
+        parse_sweep(path)
+    msgs = [str(p) for p in e.value.problems]
+    assert any("a choice input writes its values as they are" in m for m in msgs), msgs
+    path.write_text(text.replace("    wall.b: {normal: [0.0, 0.5]}\n", "")
+                    .replace("    wall.tag: {choice: [0.0, 1.0]}\n",
+                             "    tag:\n      choice: [0.0, 1.0]\n      sets: {wall.b: value}\n"))
+    with pytest.raises(ScenarioError) as e:             # the layout A sets wall.b, which 'tag' writes
+        parse_sweep(path)
+    assert any("case 'A' sets 'wall.b', which an input of the samples writes" in str(m) for m in e.value.problems)

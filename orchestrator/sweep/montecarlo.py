@@ -4,10 +4,12 @@
   F, M_tot, M*, struck, first impact time, point and lateral speed, error. SI values at full precision, no
   timing: the same file and seed give the same bytes on every backend, and a resumed sweep the same bytes as
   an uninterrupted one.
-- ``design_loads.csv`` (long form: layout, quantity, estimate, low, high, n) and ``design_loads.md``: per layout
-  the probability of an impact (Clopper-Pearson interval) and, *given an impact* (over the struck samples),
-  P50 / P95 / P99 of F, M_tot and M* with percentile-bootstrap intervals (quantiles.py); the P95 of F against
-  the number of samples (the first 16, 32, ... of the design); where the layout's ``reference`` values (the
+- ``design_loads.csv`` (long form: layout, quantity, estimate, low, high, boot_low, boot_high, n) and
+  ``design_loads.md``: per layout the probability of an impact (Clopper-Pearson interval) and, *given an
+  impact* (over the struck samples), P50 / P95 / P99 of F, M_tot and M* with the distribution-free
+  order-statistic interval (low, high; empty at an open end) and, beside it, the percentile bootstrap's
+  (boot_low, boot_high), which under-covers near a bound and in the tails (quantiles.py; docs/validation.md,
+  "Monte Carlo"); the P95 of F against the number of samples (the first 16, 32, ... of the design); where the layout's ``reference`` values (the
   paper's) lie in those distributions; the inputs ranked by Spearman's rank correlation with each output
   (struck as 0/1, a load 0 where the wall was not struck; a choice input by its index in the list).
 - ``design_loads.png`` (montecarlo_plot.py): CDFs per layout, F against the lateral impact speed, the ranking.
@@ -19,7 +21,7 @@ import io
 import math
 from pathlib import Path
 
-from .quantiles import binomial_interval, bootstrap_interval, quantile, rank_of, spearman
+from .quantiles import binomial_interval, bootstrap_interval, order_statistic_interval, quantile, rank_of, spearman
 from .results_table import CaseRow, _csv_value
 from .spec import SweepSpec
 
@@ -41,7 +43,7 @@ def samples_csv(spec: SweepSpec, rows: list[CaseRow]) -> str:
         r = by_name[c.name]
         s = (r.summary or {}) if r.status == "completed" else {}
         err = " ".join(r.error.split()) if r.error else None
-        w.writerow([c.sample, c.layout, d.design, d.seed, *[_csv_value(c.values[k]) for k in keys], r.status,
+        w.writerow([c.sample, c.layout, d.design, d.seed, *[_csv_value(c.sampled[k]) for k in keys], r.status,
                     *[_csv_value(s.get(k)) for k in OUTPUTS], _csv_value(err)])
     return buf.getvalue()
 
@@ -66,31 +68,40 @@ def layout_stats(spec: SweepSpec, li: int, layout: str, pairs) -> list[dict]:
     done = [r for _, r in pairs if r.status == "completed"]
     k = sum(bool((r.summary or {}).get("struck")) for r in done)
     lo, hi = binomial_interval(k, len(done), d.confidence)
-    out = [dict(layout=layout, quantity="P(impact)", estimate=k / len(done) if done else math.nan, low=lo,
-                high=hi, n=len(done)),
-           dict(layout=layout, quantity="failed samples", estimate=len(pairs) - len(done), low=None, high=None,
-                n=len(pairs))]
+    out = [_row(layout, "P(impact)", k / len(done) if done else math.nan, (lo, hi), len(done)),
+           _row(layout, "failed samples", len(pairs) - len(done), (None, None), len(pairs))]
     ref = pairs[0][0].reference if pairs else {}
     for fi, (field, name, _, _) in enumerate(LOADS):
         x = _struck_loads(pairs, field)
         for qi, q in enumerate(QUANTILES):
-            ci = bootstrap_interval(x, q, d.confidence, d.bootstrap, [d.seed, li, fi, qi])
-            out.append(dict(layout=layout, quantity=f"{name} P{round(q * 100)}", estimate=quantile(x, q) if x else
-                            math.nan, low=ci[0], high=ci[1], n=len(x)))
+            boot = bootstrap_interval(x, q, d.confidence, d.bootstrap, [d.seed, li, fi, qi])
+            out.append(_row(layout, f"{name} P{round(q * 100)}", quantile(x, q) if x else math.nan,
+                            _open(order_statistic_interval(x, q, d.confidence)) if x else (math.nan, math.nan),
+                            len(x), boot))
         if field in ref:
-            out.append(dict(layout=layout, quantity=f"{name} {spec.reference_label} rank", estimate=rank_of(x, ref[field]),
-                            low=None, high=None, n=len(x)))
+            out.append(_row(layout, f"{name} {spec.reference_label} rank", rank_of(x, ref[field]), (None, None), len(x)))
     return out
 
 
-def p95_convergence(spec: SweepSpec, li: int, pairs) -> list[tuple[int, int, float, float, float]]:
-    """(samples, struck, P95 of F, low, high) over the first 16, 32, ... samples of the design and all of them."""
+def _row(layout, quantity, estimate, ci, n, boot=(None, None)) -> dict:
+    return dict(layout=layout, quantity=quantity, estimate=estimate, low=ci[0], high=ci[1], boot_low=boot[0],
+                boot_high=boot[1], n=n)
+
+
+def _open(ci):
+    """An open end of an order-statistic interval (nan from quantiles.py) as None: empty in the csv."""
+    return tuple(None if isinstance(v, float) and math.isnan(v) else v for v in ci)
+
+
+def p95_convergence(spec: SweepSpec, pairs) -> list[tuple[int, int, float, float, float]]:
+    """(samples, struck, P95 of F, low, high) over the first 16, 32, ... samples of the design and all of them;
+    the order-statistic interval (None at an open end)."""
     d = spec.samples
     sizes = sorted({n for n in (2 ** m for m in range(4, 30)) if n < len(pairs)} | {len(pairs)})
     out = []
     for n in sizes:
         x = _struck_loads(pairs[:n], "peak_impact_force_N")
-        lo, hi = bootstrap_interval(x, 0.95, d.confidence, d.bootstrap, [d.seed, li, 99, n])
+        lo, hi = _open(order_statistic_interval(x, 0.95, d.confidence)) if x else (math.nan, math.nan)
         out.append((n, len(x), quantile(x, 0.95) if x else math.nan, lo, hi))
     return out
 
@@ -109,7 +120,7 @@ def sensitivity(spec: SweepSpec, pairs) -> list[tuple[str, dict[str, float]]]:
         outs[name] = [float(r.summary.get(field) or 0.0) for _, r in done]
     ranking = []
     for inp in spec.samples.inputs:
-        u = [_numeric(inp, c.values[inp.key]) for c, _ in done]
+        u = [_numeric(inp, c.sampled[inp.key]) for c, _ in done]
         ranking.append((inp.key, {o: spearman(u, y) for o, y in outs.items()}))
     return sorted(ranking, key=lambda kv: -max((abs(v) for v in kv[1].values() if not math.isnan(v)), default=0.0))
 
@@ -117,9 +128,10 @@ def sensitivity(spec: SweepSpec, pairs) -> list[tuple[str, dict[str, float]]]:
 def design_loads_csv(stats: list[dict]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["layout", "quantity", "estimate", "low", "high", "n"])
+    cols = ("estimate", "low", "high", "boot_low", "boot_high", "n")
+    w.writerow(["layout", "quantity", *cols])
     for s in stats:
-        w.writerow([s["layout"], s["quantity"], *[_csv_value(s[k]) for k in ("estimate", "low", "high", "n")]])
+        w.writerow([s["layout"], s["quantity"], *[_csv_value(s[k]) for k in cols]])
     return buf.getvalue()
 
 
@@ -131,7 +143,7 @@ def write_montecarlo(spec: SweepSpec, rows: list[CaseRow], out: Path) -> list[Pa
     stats, conv, sens = [], {}, {}
     for li, (layout, pairs) in enumerate(layouts.items()):
         stats += layout_stats(spec, li, layout, pairs)
-        conv[layout] = p95_convergence(spec, li, pairs)
+        conv[layout] = p95_convergence(spec, pairs)
         sens[layout] = sensitivity(spec, pairs)
     paths = [out / "samples.csv", out / "design_loads.csv", out / "design_loads.md"]
     paths[0].write_text(samples_csv(spec, rows))

@@ -46,6 +46,7 @@ class SweepCase:
     line: int | None = None
     sample: int | None = None                     # index in the Monte-Carlo design (samples:), else None
     layout: str = ""                              # the explicit case a sample runs on ("" without cases)
+    sampled: dict[str, Any] = field(default_factory=dict)    # the design's values by input key or label
 
     @property
     def dir_name(self) -> str:
@@ -241,18 +242,18 @@ def _sampled(r: _Reader, explicit, design: SampleDesign | None, common, common_l
     """Every explicit case (a wall layout) with every sample; later values win: set, sample, layout."""
     if design is None:
         return []
-    keys = {i.key for i in design.inputs}
-    lines = {i.key: i.line for i in design.inputs}
+    lines = design.written_keys()
     for ex in explicit:
-        for k in sorted(keys & set(ex.values)):
-            r.add(ex.value_lines.get(k), f"case '{ex.name}' sets '{k}', an input of the samples")
+        for k in sorted(set(lines) & set(ex.values)):
+            r.add(ex.value_lines.get(k), f"case '{ex.name}' sets '{k}', which an input of the samples writes")
     width = max(4, len(str(design.n - 1)))
     cases = []
     for ex in explicit or [SweepCase("", {}, {})]:
         for i, vals in enumerate(design.values()):
             name = "_".join(x for x in (ex.name, f"s{i:0{width}d}") if x)
-            cases.append(SweepCase(name, {**common, **vals, **ex.values}, {**common_lines, **lines, **ex.value_lines},
-                                   ex.description, dict(ex.reference), ex.line or design.line, i, ex.name))
+            cases.append(SweepCase(name, {**common, **design.assignments(vals), **ex.values},
+                                   {**common_lines, **lines, **ex.value_lines}, ex.description, dict(ex.reference),
+                                   ex.line or design.line, i, ex.name, dict(vals)))
     return cases
 
 
