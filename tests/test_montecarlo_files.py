@@ -20,11 +20,18 @@ def test_shipped_design_is_valid_for_the_real_fmus(name, n, tmp_path, builtin_fm
     spec = parse_sweep(ROOT / "scenarios" / f"{name}.yaml")
     assert spec.samples.n == n and len(spec.cases) == n and [c.layout for c in spec.cases[:1]] == ["0"]
     for inp in spec.samples.inputs:
-        vals = [c.values[inp.key] for c in spec.cases]
+        vals = [c.sampled[inp.key] for c in spec.cases]
+        for c in spec.cases:                       # every key the input writes holds its (scaled) value
+            assert inp.assignments(c.sampled[inp.key]).items() <= c.values.items(), inp.key
         if inp.kind == "uniform":
             assert inp.params[0] <= min(vals) and max(vals) <= inp.params[1], inp.key
         else:
             assert set(vals) == set(inp.params), inp.key        # every choice drawn
+    if name == "design_loads_fracture":            # the wall's curve follows the sampled track radius
+        for c in spec.cases:
+            R = c.values["vehicle.track.curve_radius_m"]
+            assert 5450.0 <= R <= 7000.0 and c.values["wall.curve_radius"] == c.values["wall.curve_center_y"] == R
+        assert {"vehicle.contact.ground_friction", "vehicle.track.cant_m"} <= set(spec.varied)
     spec.cases = spec.cases[:3]
     text = spec.base_path.read_text()
     fmus = _base_fmus(spec, text, BuiltinResolver(builtin_fmus["vehicle"].parent))
