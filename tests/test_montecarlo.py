@@ -210,26 +210,17 @@ def test_sets_errors_name_the_line(tmp_path, load_fmu, sets, extra, message):
     assert any(message.replace("{ab}", str(ab)) in m for m in msgs), msgs
 
 
-def test_sets_label_rules(tmp_path, load_fmu):
+@pytest.mark.parametrize("label, spec, message", [
+    ("wall.tag", "choice: [0.0, 1.0]\n      sets: {wall.b: value}", "input 'wall.tag' has 'sets', so it is named by a "
+     "label without a dot"),
+    ("tag", "choice: [0.0, 1.0]\n      sets: {wall.b: {offset: 1.0}}", "a choice input writes its values as they are"),
+    ("tag", "choice: [0.0, 1.0]\n      sets: {wall.b: value}", "case 'A' sets 'wall.b', which an input of the "
+     "samples writes"),
+])
+def test_sets_label_rules(tmp_path, load_fmu, label, spec, message):
     path = load_model_sweep(tmp_path, load_fmu, layouts="cases:\n  - {name: A, set: {wall.b: 0.1}}\n")
-    text = path.read_text()
-    path.write_text(text.replace("    wall.b: {normal: [0.0, 0.5]}\n", "")
-                    .replace("    wall.tag: {choice: [0.0, 1.0]}\n",
-                             "    wall.tag:\n      choice: [0.0, 1.0]\n      sets: {wall.b: {offset: 1.0}}\n"))
+    path.write_text(path.read_text().replace("    wall.b: {normal: [0.0, 0.5]}\n", "")
+                    .replace("    wall.tag: {choice: [0.0, 1.0]}\n", f"    {label}:\n      {spec}\n"))
     with pytest.raises(ScenarioError) as e:
         parse_sweep(path)
-    msgs = [str(p) for p in e.value.problems]
-    assert any("input 'wall.tag' has 'sets', so it is named by a label without a dot" in m for m in msgs), msgs
-    path.write_text(text.replace("    wall.b: {normal: [0.0, 0.5]}\n", "")
-                    .replace("    wall.tag: {choice: [0.0, 1.0]}\n",
-                             "    tag:\n      choice: [0.0, 1.0]\n      sets: {wall.b: {offset: 1.0}}\n"))
-    with pytest.raises(ScenarioError) as e:
-        parse_sweep(path)
-    msgs = [str(p) for p in e.value.problems]
-    assert any("a choice input writes its values as they are" in m for m in msgs), msgs
-    path.write_text(text.replace("    wall.b: {normal: [0.0, 0.5]}\n", "")
-                    .replace("    wall.tag: {choice: [0.0, 1.0]}\n",
-                             "    tag:\n      choice: [0.0, 1.0]\n      sets: {wall.b: value}\n"))
-    with pytest.raises(ScenarioError) as e:             # the layout A sets wall.b, which 'tag' writes
-        parse_sweep(path)
-    assert any("case 'A' sets 'wall.b', which an input of the samples writes" in str(m) for m in e.value.problems)
+    assert any(message in str(m) for m in e.value.problems), [str(m) for m in e.value.problems]

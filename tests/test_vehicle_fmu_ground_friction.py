@@ -7,6 +7,10 @@ from __future__ import annotations
 
 import gc
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,19 +20,26 @@ from scipy.optimize import brentq
 
 from tests.contact_support import kin
 
+ROOT = Path(__file__).resolve().parents[1]
 Y_CLEAR = 1.2            # wheelset 1.2 m to the left: the left wheel beyond the left rail, on the ground
 
 
-def _instance(fmu, tmp_path, name, mu_g=None):
+def _instantiated(fmu, tmp_path, name, mu_g=None):
+    """The real Vehicle.fmu instantiated, derailed start (the quickest to initialise), mu_g set if given."""
     md = read_model_description(str(fmu))
     vr = {v.name: v.valueReference for v in md.modelVariables}
     f = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu), unzipdir=str(tmp_path / name)),
                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
     f.instantiate()
     f.setupExperiment(startTime=0.0)
-    f.setInteger([vr["initial.start"]], [2])                  # derailed start: the quickest to initialise
+    f.setInteger([vr["initial.start"]], [2])
     if mu_g is not None:
         f.setReal([vr["contact.ground_friction"]], [mu_g])
+    return f, vr
+
+
+def _instance(fmu, tmp_path, name, mu_g=None):
+    f, vr = _instantiated(fmu, tmp_path, name, mu_g)
     f.enterInitializationMode()
     f.exitInitializationMode()
     slave = next(o for o in gc.get_objects() if type(o).__name__ == "Vehicle" and getattr(o, "instance_name", None)
@@ -53,31 +64,26 @@ def test_ground_friction_parameter_reaches_the_contact_law(builtin_fmus, tmp_pat
     f, vr, slave = _instance(builtin_fmus["vehicle"], tmp_path, name, mu_g)
     try:
         expected = 0.4 if mu_g is None else mu_g
-        assert f.getReal([vr["contact.ground_friction"]]) == [expected]
-        contact = slave.model.contact
-        v_reg = contact.params.ground_slip_regularisation_m_s
-        ft, n = _sliding_friction(contact, 2.0)
-        assert n[0] > 1e4                                                  # the left wheel is on the ground
-        assert ft[0] == pytest.approx(expected * n[0] * 2.0 / math.hypot(2.0, v_reg), rel=1e-6)
+        read_back = f.getReal([vr["contact.ground_friction"]])
+        v_reg = slave.model.contact.params.ground_slip_regularisation_m_s
+        ft, n = _sliding_friction(slave.model.contact, 2.0)
         f.doStep(currentCommunicationPoint=0.0, communicationStepSize=4e-4)  # and the model runs with it
     finally:
+        del slave                       # no reference to the slave may outlive its instance
+        gc.collect()
         f.terminate()
         f.freeInstance()
+    assert read_back == [expected]
+    assert n[0] > 1e4                                                      # the left wheel is on the ground
+    assert ft[0] == pytest.approx(expected * n[0] * 2.0 / math.hypot(2.0, v_reg), rel=1e-6)
 
 
-def test_ground_friction_out_of_range_is_a_clear_error(builtin_fmus, tmp_path, capfd):
-    md = read_model_description(str(builtin_fmus["vehicle"]))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    f = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(builtin_fmus["vehicle"]), unzipdir=str(tmp_path / "v")),
-                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="mu-bad")
-    f.instantiate(loggingOn=True)
-    f.setupExperiment(startTime=0.0)
-    f.setInteger([vr["initial.start"]], [2])
-    f.setReal([vr["contact.ground_friction"]], [-0.1])
-    try:
-        with pytest.raises(Exception):
-            f.enterInitializationMode()
-    finally:
-        f.freeInstance()
-    log = capfd.readouterr().out
-    assert "ContactParameters.ground_friction = -0.1 is outside the accepted range [0, 2]" in log, log
+def test_ground_friction_out_of_range_is_a_clear_error(builtin_fmus, tmp_path):
+    """As a user meets it (a subprocess: the run forks its master): exit 1, the parameter and its range named."""
+    p = subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", "scenarios/smoke.yaml", "--set",
+                        "vehicle.contact.ground_friction=-0.1", "--stop-time", "0.01", "--out", str(tmp_path / "o"),
+                        "--fmu-dir", str(builtin_fmus["vehicle"].parent)], cwd=ROOT, capture_output=True, text=True,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert p.returncode == 1, p.stderr
+    assert "ContactParameters.ground_friction = -0.1 is outside the accepted range [0, 2]" in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr
