@@ -78,12 +78,18 @@ def test_ground_friction_parameter_reaches_the_contact_law(builtin_fmus, tmp_pat
     assert ft[0] == pytest.approx(expected * n[0] * 2.0 / math.hypot(2.0, v_reg), rel=1e-6)
 
 
-def test_ground_friction_out_of_range_is_a_clear_error(builtin_fmus, tmp_path):
-    """As a user meets it (a subprocess: the run forks its master): exit 1, the parameter and its range named."""
-    p = subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", "scenarios/smoke.yaml", "--set",
-                        "vehicle.contact.ground_friction=-0.1", "--stop-time", "0.01", "--out", str(tmp_path / "o"),
+@pytest.mark.parametrize("sets, message", [
+    (["vehicle.contact.ground_friction=-0.1"],
+     "ContactParameters.ground_friction = -0.1 is outside the accepted range [0, 2]"),
+    (["vehicle.model.wheel_rail_contact=false", "vehicle.contact.ground_friction=0.3"],
+     "contact.ground_friction = 0.3 is set, but model.wheel_rail_contact = false builds no contact"),
+])
+def test_ground_friction_errors_are_clear(builtin_fmus, tmp_path, sets, message):
+    """As a user meets them (a subprocess: the run forks its master): exit 1, the parameter named."""
+    p = subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", "scenarios/smoke.yaml",
+                        *[a for kv in sets for a in ("--set", kv)], "--stop-time", "0.01", "--out", str(tmp_path / "o"),
                         "--fmu-dir", str(builtin_fmus["vehicle"].parent)], cwd=ROOT, capture_output=True, text=True,
                        env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert p.returncode == 1, p.stderr
-    assert "ContactParameters.ground_friction = -0.1 is outside the accepted range [0, 2]" in p.stderr, p.stderr
+    assert message in p.stderr, p.stderr
     assert "Traceback" not in p.stderr
