@@ -11,6 +11,7 @@ import importlib.util
 import json
 import math
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -334,3 +335,35 @@ def test_source_hash_follows_every_source_file_and_nothing_else(tmp_path):
         h1 = source_hash(folders)
         assert h1 != h0, f"{f.name} changed but the hash did not"
         h0 = h1
+
+
+def test_a_wall_fmu_loaded_in_this_process_does_not_change_the_code_shipped(builtin_fmus, tmp_path):
+    """A pythonfmu Wall.fmu instantiated in the client process imports ``wall_component`` from its extracted
+    resources folder; the sweep still hashes and ships the packages beside its own ``orchestrator``
+    (run in a fresh interpreter: the FMU's module copy would otherwise stay in this test session)."""
+    import subprocess
+    import sys
+
+    script = textwrap.dedent(f"""
+        import json, sys
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+        from orchestrator.sweep import code_hash, launch
+        before = (launch.client_code_hash(), launch.code_zip())
+        md = read_model_description({str(builtin_fmus["wall"])!r})
+        slave = FMU2Slave(guid=md.guid, unzipDirectory=extract({str(builtin_fmus["wall"])!r}, {str(tmp_path / "x")!r}),
+                          modelIdentifier=md.coSimulation.modelIdentifier, instanceName="w")
+        slave.instantiate()
+        wall = sys.modules["wall_component"].__file__
+        after = (launch.client_code_hash(), launch.code_zip())
+        print(json.dumps({{"wall": wall, "own": str(code_hash.own_package_folders()["wall_component"]),
+                          "found": str(code_hash.package_folders()["wall_component"]),
+                          "same_hash": before[0] == after[0], "same_zip": before[1] == after[1]}}))
+        slave.freeInstance()
+        """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    got = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert str(tmp_path / "x") in got["wall"] and str(tmp_path / "x") in got["found"], got   # the trap is real
+    assert Path(got["own"]) == Path(__file__).resolve().parent.parent / "wall_component", got
+    assert got["same_hash"] and got["same_zip"], got

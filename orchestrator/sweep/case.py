@@ -33,7 +33,7 @@ from ..scenario.model import Scenario, Where
 from ..scenario.resolve import resolve_fmus
 from ..scenario.yaml_lines import is_count
 from .case_observers import BackendNote, ImpactNote, ProgressFile
-from .code_hash import package_folders
+from .code_hash import own_package_folders
 from .launch import cached_fmu, client_code_hash, run_case_process, watch_parent, worker_name  # noqa: F401
 from .spec import MASTER_KEYS
 
@@ -162,7 +162,7 @@ def _check_code(payload: CasePayload) -> str | None:
     if want and have != want:
         return (f"the code on worker {worker_name()} differs from the client's (source hash {have[:12]} vs "
                 f"{want[:12]}): the case was not run; the worker imports "
-                f"{package_folders().get('orchestrator')}")
+                f"{own_package_folders().get('orchestrator')}")
     return None
 
 

@@ -4,6 +4,7 @@ code re-runs every case (orchestrator/sweep/runner.py)."""
 from __future__ import annotations
 
 import hashlib
+import importlib.machinery
 import importlib.util
 from importlib import metadata
 from pathlib import Path
@@ -29,6 +30,24 @@ def package_folders(names=CODE_PACKAGES) -> dict[str, Path]:
     return folders
 
 
+def own_package_folders(names=CODE_PACKAGES) -> dict[str, Path]:
+    """The packages installed beside this ``orchestrator`` (in the folder that holds it; else the first on
+    ``sys.path``): the code this process ships and hashes. Never a copy that another import left in
+    ``sys.modules``: a pythonfmu FMU loaded in this process imports ``wall_component`` from its own extracted
+    resources folder, which ``find_spec`` would then return."""
+    root = Path(__file__).resolve().parents[2]
+    folders = {}
+    for name in names:
+        here = root / name
+        if (here / "__init__.py").is_file():
+            folders[name] = here
+            continue
+        spec = importlib.machinery.PathFinder.find_spec(name)
+        if spec is not None and spec.submodule_search_locations:
+            folders[name] = Path(list(spec.submodule_search_locations)[0])
+    return folders
+
+
 def source_hash(folders: dict[str, Path]) -> str:
     """SHA-256 over every source file's path (relative to its package) and bytes, in sorted order."""
     h = hashlib.sha256()
@@ -45,4 +64,4 @@ def source_hash(folders: dict[str, Path]) -> str:
 
 def code_fingerprint() -> dict[str, str]:
     """What of the code a case's results depend on: {"version": ..., "sources": sha256}."""
-    return {"version": package_version(), "sources": source_hash(package_folders())}
+    return {"version": package_version(), "sources": source_hash(own_package_folders())}

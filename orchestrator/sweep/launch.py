@@ -34,7 +34,7 @@ import time
 import zipfile
 from pathlib import Path
 
-from .code_hash import CODE_PACKAGES, package_folders, source_hash
+from .code_hash import CODE_PACKAGES, own_package_folders, source_hash
 
 POLL_S = 0.2
 WATCH_S = 0.25
@@ -71,7 +71,7 @@ def code_zip(names=CODE_PACKAGES) -> bytes:
     """The client's packages (every file but caches) as a zip, in a fixed order with fixed dates."""
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
-        for name, root in sorted(package_folders(names).items()):
+        for name, root in sorted(own_package_folders(names).items()):
             for p in sorted(root.rglob("*")):
                 if p.is_file() and "__pycache__" not in p.parts and p.suffix not in (".pyc", ".so", ".fmu"):
                     info = zipfile.ZipInfo(f"{name}/{p.relative_to(root).as_posix()}", (1980, 1, 1, 0, 0, 0))
@@ -213,7 +213,7 @@ def watch_parent(parent_pid: int, cleanup: list) -> None:
 
 def client_code_hash() -> str:
     """The source hash of the packages this process imports (code_hash.source_hash)."""
-    return source_hash(package_folders())
+    return source_hash(own_package_folders())
 
 
 def remote_case(payload: dict, blobs: dict, code: bytes, cancel_event: str, topic: str) -> dict:
