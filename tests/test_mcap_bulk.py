@@ -73,11 +73,11 @@ def test_row_topics_and_single_puts_give_the_same_records():
     names = NAMES[:2]
     sources = [np.zeros(2), np.zeros(1)]
     rows_buf, put_buf = SignalBuffer([2, 1]), SignalBuffer([2, 1])
-    record = rows_buf.set_rows([0, 1], sources) or rows_buf.row_recorder(1e9)
+    record = rows_buf.set_rows([0, 1], sources) or rows_buf.row_recorder(1e9, lambda: None)
     for k in range(50):
         sources[0][:] = rng.standard_normal(2)
         sources[1][:] = rng.standard_normal(1)
-        record(k * 1e-3)
+        record(None, k * 1e-3)
         put_buf.put(0, k * 1e-3, sources[0])
         put_buf.put(1, k * 1e-3, sources[1])
     a = build_records(_topics(names), [b[1:] for b in rows_buf.take()], 0)

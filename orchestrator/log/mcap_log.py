@@ -184,10 +184,14 @@ class McapSink:
         self._pending.put(tid, t, values)
 
     def row_recorder(self, tids: list[int], sources: list[np.ndarray]):
-        """Row topics (``SignalBuffer.set_rows``) and the function that records one message on each (it
-        returns True when ``write_pending`` should be called)."""
+        """Row topics (``SignalBuffer.set_rows``) and the function ``record(_, t)`` that records one message
+        on each (and writes the batch when it is full or old)."""
         self._pending.set_rows(tids, sources)
-        return self._pending.row_recorder(self.BATCH_SECONDS)
+        return self._pending.row_recorder(self.BATCH_SECONDS, self.write_pending)
+
+    @property
+    def rows_recorded(self) -> int:
+        return self._pending.rows_recorded
 
     def write_pending(self) -> None:
         """Write (hand over) the signal messages held so far."""
@@ -448,11 +452,12 @@ class McapLogger(Observer):
         self._batched = writer != "process"      # the process writer gets every step's arrays piped at once
         self._record = None                       # every signal topic a row topic: SignalBuffer.row_recorder
         self._row_values = 0
+        self._rows = None                        # the sink whose row_recorder counts the rows
         self._strings = StringTopics(())
         self._count = 0
         self._step_tid = None
         self._step_value = np.zeros(1)
-        self.values_written = 0
+        self._values_written = 0
         self.writer_thread_cpu_s = 0.0         # CPU time of the ThreadSink's thread, known after the run
 
     @property
@@ -499,21 +504,24 @@ class McapLogger(Observer):
             sources.append(values)
         return sources
 
+    @property
+    def values_written(self) -> int:
+        """How many signal values were logged so far."""
+        rows = self._rows.rows_recorded if self._rows is not None else 0
+        return self._values_written + rows * self._row_values
+
     def _step_rows(self, ex, t):
-        """``step_complete`` when every signal topic is a row topic: one call records the step."""
+        """``step_complete`` when every signal topic is a row topic (with decimation or String topics; else
+        the row recorder itself is ``step_complete``): one call records the step."""
         if ex.steps % self.decimation == 0:
-            if self._record(t):
-                self._sink.write_pending()
-            self.values_written += self._row_values
+            self._record(ex, t)
             if self._strings.sims:
                 self._strings.write(self._sink, t)
 
     def _write_signals(self, t: float, k: int | None = None):
         sink = self._sink
         if self._record is not None:
-            if self._record(t):
-                sink.write_pending()
-            self.values_written += self._row_values
+            self._record(None, t)
             if self._strings.sims:
                 self._strings.write(sink, t)
             return
@@ -524,7 +532,7 @@ class McapLogger(Observer):
             if pos is not None:
                 vals = vals[pos]
             sink.signal(tid, t, vals)
-            self.values_written += vals.size
+            self._values_written += vals.size
         if self._strings.sims and (k is None or k % self.decimation == 0):
             self._strings.write(sink, t)
         sink.end_of_step()
@@ -622,7 +630,8 @@ class McapLogger(Observer):
         if sources is not None:
             self._record = self._sink.row_recorder([tid for tid, *_ in self._signal_topics], sources)
             self._row_values = sum(a.size for a in sources)
-            self.step_complete = self._step_rows
+            self._rows = self._sink
+            self.step_complete = self._step_rows if self.decimation > 1 or self._strings.sims else self._record
         for sim in ex.simulators:
             self._json(f"/{sim.name}/parameters", t, param_values[sim.name])
         self._write_signals(t)

@@ -10,7 +10,7 @@ new arrays (the buffers are reused at once).
 
 *Row topics* (``set_rows``): small topics written together at every logged step from fixed float64
 arrays (e.g. a simulator's ``real_values``); ``row_recorder``'s function appends the bytes of all of them to
-one bytearray (about 40 ns an array: no Python float is made), read back with ``np.frombuffer`` when the
+one bytearray (one join and one extend a step: no Python float is made), read back with ``np.frombuffer`` when the
 batch is taken.
 """
 from __future__ import annotations
@@ -55,24 +55,32 @@ class SignalBuffer:
         self.row_t: list[float] = []         # cleared in place by take: row_recorder holds them
         self.row_bytes = bytearray()
         self._row_started = [0.0]
+        self._rows_taken = 0
 
-    def row_recorder(self, max_age_s: float):
-        """A function ``record(t)``: one message on every row topic at time ``t`` [s], the values copied from
-        their sources now; it returns True when the batch should be taken (a topic is full, or the first row
-        is ``max_age_s`` of wall time old). Row topics are then the batch's only signal messages."""
+    def row_recorder(self, max_age_s: float, on_full):
+        """A function ``record(_, t)`` (the signature of an observer's ``step_complete``, so that the master
+        calls it directly): one message on every row topic at time ``t`` [s], the values copied from their
+        sources now (one join of the sources, one bytearray extend); it calls ``on_full()`` when the batch
+        should be taken (a topic is full, or the first row is ``max_age_s`` of wall time old). Row topics are
+        then the batch's only signal messages."""
         import time
 
-        times, views, extend, cap = self.row_t, tuple(self.row_views), self.row_bytes.extend, self.row_cap
-        clock, started = time.monotonic, self._row_started
+        times, extend, join, cap = self.row_t, self.row_bytes.extend, b"".join, self.row_cap
+        views, clock, started = tuple(self.row_views), time.monotonic, self._row_started
 
-        def record(t: float) -> bool:
+        def record(_, t: float) -> None:
             if not times:
                 started[0] = clock()
             times.append(t)
-            for view in views:
-                extend(view)
-            return len(times) >= cap or clock() - started[0] >= max_age_s
+            extend(join(views))
+            if len(times) >= cap or clock() - started[0] >= max_age_s:
+                on_full()
         return record
+
+    @property
+    def rows_recorded(self) -> int:
+        """How many rows ``row_recorder``'s function recorded (taken or not)."""
+        return self._rows_taken + len(self.row_t)
 
     def put(self, tid: int, t: float, values: np.ndarray) -> None:
         """One message of topic ``tid``: time ``t`` [s] and its float64 values (copied)."""
@@ -134,6 +142,7 @@ class SignalBuffer:
         for c, (tid, m) in enumerate(zip(self.row_tids, self.row_sizes)):
             out.append((tid, base + c, t, block[:, at:at + m]))
             at += m
+        self._rows_taken += n
         self.row_t.clear()
         self.row_bytes.clear()
         return out
