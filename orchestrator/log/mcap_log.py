@@ -131,7 +131,6 @@ class McapSink:
         self._batch_topics: list[BatchTopic | None] = []
         self._pending = SignalBuffer([])
         self._pending_since = time.monotonic()
-        self._next_sequence = 0           # the sequence number of the next message handed over
 
     def header(self, metadata: dict, attachments: list, topics: list) -> None:
         """metadata {name: {k: v}}, attachments [(name, media_type, t, data)], topics [(topic, schema_name,
@@ -154,23 +153,14 @@ class McapSink:
         self._writer.add_message(self._cids[tid], ns, data, ns)
         self._maybe_flush()
 
-    def _records(self, batch: list) -> tuple:
-        """The message records of a ``SignalBuffer.take()`` (signal_batch.build_records), numbered from the
-        next sequence number of the file (``_next_sequence``: every message handed over so far)."""
-        records = build_records([self._batch_topics[b[0]] for b in batch], [b[1:] for b in batch],
-                                self._next_sequence)
-        self._next_sequence += len(records[3])
-        return records
-
-    def _write_records(self, records: tuple) -> None:
-        """Built records into the file (their sequence numbers are the file's next ones)."""
-        w = self._writer
-        w.sequence += len(records[3])
-        w.add_records(*records)
-        self._maybe_flush()
-
     def _write_batch(self, batch: list) -> None:
-        self._write_records(self._records(batch))
+        """The records of a ``SignalBuffer.take()``."""
+        w = self._writer
+        blob, channels, times_ns, lengths = build_records([self._batch_topics[b[0]] for b in batch],
+                                                          [b[1:] for b in batch], w.sequence)
+        w.sequence += len(lengths)
+        w.add_records(blob, channels, times_ns, lengths)
+        self._maybe_flush()
 
     def _maybe_flush(self) -> None:
         if time.monotonic() - self._last_flush >= self.flush_interval_s:
@@ -209,7 +199,6 @@ class McapSink:
 
     def json(self, tid: int, t: float, obj: dict) -> None:
         self._write_pending()
-        self._next_sequence += 1
         self._add(tid, t, record_json({"t": t, **obj}))
 
     def end_of_step(self) -> None:
@@ -229,15 +218,12 @@ class McapSink:
 
 
 class ThreadSink(McapSink):
-    """McapSink whose file work (chunks, their zstd compression and message indexes, file I/O) runs in a
-    background thread. The caller's thread copies each message's values into the ``SignalBuffer`` and
-    builds each full or ``BATCH_SECONDS`` old batch's records (Python holding the GIL: in the writer thread
-    it would hold the master up as long, and each GIL release of its numpy calls would leave it waiting a
-    switch interval for the GIL, so that it fell behind and wrote most of the log at the end); the records,
-    each event, error and flush are handed to the thread at once, in the order given. zstd compression,
-    the CRC and the writes release the GIL, so they run on another core when one is free; when more than
-    ``QUEUE_BATCHES`` items wait, the caller waits for the thread. A killed run loses the batches not yet
-    written besides what a flush had not reached yet."""
+    """McapSink whose writing (building the batches' records, zstd chunk compression, file I/O) runs in a
+    background thread. The caller's thread only copies each message's values into the ``SignalBuffer``; each
+    full or ``BATCH_SECONDS`` old batch (a snapshot: new arrays), each event, error and flush is handed to the
+    thread at once, in the order given. zstd compression releases the GIL, so it runs on another core when
+    one is free; when more than ``QUEUE_BATCHES`` batches wait, the caller waits for the thread. A killed run
+    loses the batches not yet written besides what a flush had not reached yet."""
 
     QUEUE_BATCHES = 16
 
@@ -269,8 +255,8 @@ class ThreadSink(McapSink):
                     self._flush_file()
                 elif isinstance(item, threading.Event):
                     item.set()
-                elif isinstance(item, _Records):
-                    self._write_records(item.records)
+                elif isinstance(item, list):
+                    self._write_batch(item)
                 else:
                     self._write(*item)
         except BaseException as exc:        # reported to the master at its next record (or at finish)
@@ -295,8 +281,7 @@ class ThreadSink(McapSink):
     def _add(self, tid, t, data):
         self._hand_over((tid, t, data))
 
-    def _add_batch(self, batch):
-        self._hand_over(_Records(self._records(batch)))
+    _add_batch = _hand_over
 
     def flush(self, wait: bool = False):
         """Hand everything over and flush the file; ``wait``: return once it is in the file (the first
@@ -332,15 +317,6 @@ class ThreadSink(McapSink):
 
 
 _FLUSH_ITEM, _FINISH_ITEM = object(), object()
-
-
-class _Records:
-    """A batch's built records handed to the writer thread."""
-
-    __slots__ = ("records",)
-
-    def __init__(self, records: tuple):
-        self.records = records
 
 
 _SIG, _JSON, _FLUSH, _FINISH = 0, 1, 2, 3
