@@ -79,6 +79,7 @@ def watch(adapter, index: int) -> None:
             return do_step(t_s, h_s)
         finally:
             crumb[_SLOT_COMPONENT] = -1
+    step.crumb_index = index       # the fast loop marks the breadcrumb itself around the raw call (fast_loop.py)
     adapter.do_step = step
     adapter.instantiate = _tracked(crumb, index, 1, adapter.instantiate)
     adapter.free = _tracked(crumb, index, 3, adapter.free)

@@ -15,7 +15,10 @@ errors, but calls the FMUs' library functions directly with their preallocated b
   FMUs: element copies between the ctypes buffers by index pairs made once, then one fmi2SetReal; other
   FMUs through ``transfer_to``;
 - ``step_complete`` of the observers that define it; manipulators before every step (the scenario's
-  events only when it has some).
+  events only when it has some);
+- in a supervised run (``cosim run``: master/crash_guard.py) the breadcrumb is written here around each
+  raw call (component, FMI function, and the time before fmi2DoStep) instead of through the adapter's
+  wrapped ``do_step``, so that a crash in any of the loop's calls is named as on the general path.
 
 The last step of the run (it may be shorter) is left to ``macro_step``.
 """
@@ -24,10 +27,15 @@ from __future__ import annotations
 import math
 
 from ..fmi.fmu_adapter import DISCARD, WARNING, Batch, FmuAdapter, fmi2DoStep
+from . import crash_guard
 from .algorithms import Jacobi
 from .manipulators import ScenarioEvents
 from .observers import Observer
 from .transfers import transfer_to
+
+
+_COMPONENT, _FUNCTION, _TIME = crash_guard._SLOT_COMPONENT, crash_guard._SLOT_FUNCTION, crash_guard._SLOT_TIME
+_DO_STEP, _GET_REAL, _SET_REAL = (crash_guard._CODES[f] for f in ("fmi2DoStep", "fmi2GetReal", "fmi2SetReal"))
 
 
 def eligible(ex) -> bool:
@@ -46,31 +54,43 @@ def _plain(sim) -> bool:
                 and 0 < g[0][1].n <= 16)
 
 
+def _crumb_index(sim) -> int | None:
+    """The component's index in the crash guard's breadcrumb when its ``do_step`` is the guard's wrapper, -1
+    when it is not wrapped, None when it is wrapped otherwise."""
+    wrapped = vars(sim.adapter).get("do_step")
+    return -1 if wrapped is None else getattr(wrapped, "crumb_index", None)
+
+
+def _crumb_of(sim) -> int:
+    index = _crumb_index(sim)
+    return -1 if index is None else index
+
+
 def _stepper(sim):
-    """(adapter, fmi2DoStep function or None for adapter.do_step, component, name). An adapter whose
-    ``do_step`` is wrapped (the crash guard's breadcrumb of a supervised run: master/crash_guard.py) is
-    stepped through it."""
-    a = sim.adapter
-    if _native(sim) and "do_step" not in vars(a):
-        return (a, a._do_step_raw, a.slave.component, sim.name)
-    return (a, None, None, sim.name)
+    """(adapter, fmi2DoStep function or None for adapter.do_step, component, name, breadcrumb index). An
+    adapter whose ``do_step`` is wrapped by anything but the crash guard is stepped through it."""
+    a, index = sim.adapter, _crumb_index(sim)
+    if _native(sim) and index is not None:
+        return (a, a._do_step_raw, a.slave.component, sim.name, index)
+    return (a, None, None, sim.name, -1)
 
 
 def _reader(sim):
-    """(adapter, fmi2GetReal, component, value references, n, buffer, batch, sim, copies) of a plain FMU
-    (``copies``: (position in real_values, position in the buffer) when real_values is not the buffer); for
-    any other (None, ..., sim, None): its ``get_outputs``."""
+    """(adapter, fmi2GetReal, component, value references, n, buffer, batch, sim, copies, breadcrumb index)
+    of a plain FMU (``copies``: (position in real_values, position in the buffer) when real_values is not the
+    buffer); for any other (None, ..., sim, None, 0): its ``get_outputs``."""
     if not _plain(sim):
-        return (None, None, None, None, 0, None, None, sim, None)
+        return (None, None, None, None, 0, None, None, sim, None, 0)
     _, b, pos = sim.groups[0]
     copies = None if sim._direct else [(int(p), i) for i, p in enumerate(pos)]
-    return (sim.adapter, b._get_raw, sim.adapter.slave.component, b._vr, b.n, b._buf, b, sim, copies)
+    return (sim.adapter, b._get_raw, sim.adapter.slave.component, b._vr, b.n, b._buf, b, sim, copies,
+            _crumb_of(sim))
 
 
 def _copier(ex, sim, plain: dict):
-    """(pairs, fmi2SetReal, component, value references, n, buffer, adapter, None) for the inputs of ``sim``
-    when they are all connected Reals fed 1:1 from plain FMUs (``plain``: name -> {position in real_values:
-    position in its read buffer}); for any other (None, ..., (transfers, sim)): ``transfer_to``."""
+    """(pairs, fmi2SetReal, component, value references, n, buffer, adapter, breadcrumb index) for the inputs
+    of ``sim`` when they are all connected Reals fed 1:1 from plain FMUs (``plain``: name -> {position in
+    real_values: position in its read buffer}); for any other (None, ..., (transfers, sim)): ``transfer_to``."""
     items, types = ex._transfers[sim.name]
     real = sim.connected["Real"]
     slow = (None, None, None, None, 0, None, None, (ex._transfers[sim.name], sim))
@@ -84,7 +104,29 @@ def _copier(ex, sim, plain: dict):
             return slow
         src = tr.src.groups[0][1]._buf
         pairs.extend((int(d), src, where[int(s)]) for d, s in zip(tr.dst_idx, tr.src_idx))
-    return (pairs, real._set_raw, sim.adapter.slave.component, real._vr, real.n, real._buf, sim.adapter, None)
+    return (pairs, real._set_raw, sim.adapter.slave.component, real._vr, real.n, real._buf, sim.adapter,
+            _crumb_of(sim))
+
+
+def _plan(ex):
+    """What the loop calls, looked up once: steppers, readers, FMUs read through ``get_outputs``, copiers,
+    the observers' ``step_complete`` and the manipulators."""
+    sims = ex.simulators
+    readers = [_reader(s) for s in sims]
+    plain = {r[7].name: {int(p): i for i, p in enumerate(r[7].groups[0][2])} for r in readers if r[0] is not None}
+    watchers = [o.step_complete for o in ex.observers if type(o).step_complete is not Observer.step_complete]
+    manipulators = [mp for mp in ex.manipulators if not (type(mp) is ScenarioEvents and not mp.pending)]
+    return ([_stepper(s) for s in sims], readers, [r[7] for r in readers if r[0] is None],
+            [_copier(ex, s, plain) for s in sims], watchers, manipulators)
+
+
+def _ended_by_fmu(ex, name: str, t: float, hh: float) -> bool:
+    """After fmi2Discard: True when the FMU ended the simulation, else the error of a discarded step (no state
+    was saved to retry from: ``_retry_after_discard`` raises)."""
+    if ex._ended_by_fmu(name, t, hh):
+        return True
+    ex._retry_after_discard(name, t, hh, None)
+    return False
 
 
 def run(ex, n0: int, n_last: int) -> int:
@@ -94,14 +136,8 @@ def run(ex, n0: int, n_last: int) -> int:
 
     m = ex.scenario.master
     t0, h, stop = m.start_time_s, ex.step_s, m.stop_time_s
-    sims = ex.simulators
-    steppers = [_stepper(s) for s in sims]
-    readers = [_reader(s) for s in sims]
-    plain = {r[7].name: {int(p): i for i, p in enumerate(r[7].groups[0][2])} for r in readers if r[0] is not None}
-    slow_read = [r[7] for r in readers if r[0] is None]
-    copiers = [_copier(ex, s, plain) for s in sims]
-    watchers = [o.step_complete for o in ex.observers if type(o).step_complete is not Observer.step_complete]
-    manipulators = [mp for mp in ex.manipulators if not (type(mp) is ScenarioEvents and not mp.pending)]
+    steppers, readers, slow_read, copiers, watchers, manipulators = _plan(ex)
+    crumb = crash_guard._crumb         # the breadcrumb of a supervised run, else None
     done = 0
     try:
         for n in range(n0, n_last):
@@ -114,27 +150,33 @@ def run(ex, n0: int, n_last: int) -> int:
             hh = communication_step(t_end - t, h)
             for s in slow_read:
                 s.step_index = ex.steps + 1
-            for adapter, do, comp, name in steppers:
+            for adapter, do, comp, name, index in steppers:
                 if do is None:
                     status = adapter.do_step(t, hh)
                 else:
                     adapter.time_s = t
+                    if crumb is not None:
+                        crumb[_TIME], crumb[_COMPONENT], crumb[_FUNCTION] = t, index, _DO_STEP
                     status = fmi2DoStep(do, comp, t, hh)
+                    if crumb is not None:
+                        crumb[_COMPONENT] = -1
                     if status > WARNING:
                         status = adapter.step_failed(status, t, hh)      # raises unless fmi2Discard
                     else:
                         adapter.time_s = t + hh
-                if status == DISCARD:
-                    if ex._ended_by_fmu(name, t, hh):
-                        done += 1
-                        return n + 1
-                    ex._retry_after_discard(name, t, hh, None)      # raises: no state was saved
+                if status == DISCARD and _ended_by_fmu(ex, name, t, hh):
+                    done += 1
+                    return n + 1
             t_read = t + hh
-            for adapter, get, comp, vr, k, buf, batch, sim, copies in readers:
+            for adapter, get, comp, vr, k, buf, batch, sim, copies, index in readers:
                 if adapter is None:
                     sim.get_outputs(t_read)
                     continue
+                if crumb is not None:
+                    crumb[_COMPONENT], crumb[_FUNCTION] = index, _GET_REAL
                 status = get(comp, vr, k, buf)
+                if crumb is not None:
+                    crumb[_COMPONENT] = -1
                 if status > WARNING:
                     adapter.raise_status(batch._get_name, status)
                 if not math.isfinite(sum(buf)):
@@ -143,13 +185,17 @@ def run(ex, n0: int, n_last: int) -> int:
                     rv = sim.real_values
                     for p, i in copies:
                         rv[p] = buf[i]
-            for pairs, put, comp, vr, k, buf, adapter, slow in copiers:
+            for pairs, put, comp, vr, k, buf, adapter, rest in copiers:
                 if pairs is None:
-                    transfer_to(*slow)
+                    transfer_to(*rest)
                     continue
                 for d, src, i in pairs:
                     buf[d] = src[i]
+                if crumb is not None:
+                    crumb[_COMPONENT], crumb[_FUNCTION] = rest, _SET_REAL
                 status = put(comp, vr, k, buf)
+                if crumb is not None:
+                    crumb[_COMPONENT] = -1
                 if status > WARNING:
                     adapter.raise_status("fmi2SetReal", status)
             t = t_end if t_end - t_read <= 1e-12 * max(1.0, abs(t_end)) else t_read
