@@ -11,7 +11,11 @@ interleaved repeats:
 Start-up (loading, instantiation, initialization) is excluded: the co-simulations are timed from the first step
 to the closed log (Execution.run_steps + finish), the plain loop over its steps.
 
-    python benchmarks/trivial_pair.py [--steps 20000] [--repeats 5]
+With ``--cli``, also the real command line (``cli_logged``, ``cli_no_log``: ``python -m orchestrator.cli run``
+in a subprocess, supervised by the crash guard whose breadcrumb is written around every FMI call): its wall time
+for ``2 * steps`` steps minus that for ``steps`` steps, divided by ``steps``, so that the start-up cancels.
+
+    python benchmarks/trivial_pair.py [--steps 20000] [--repeats 5] [--cli]
     DCW_COSIM_TREE=<other checkout> python benchmarks/trivial_pair.py ...   (that tree's master, same FMUs)
 """
 from __future__ import annotations
@@ -92,6 +96,21 @@ def cosim_per_step(scenario: Path, steps: int, log: bool, out: Path, writer: str
     return timer.seconds / steps
 
 
+def cli_per_step(scenario: Path, steps: int, log: bool, out: Path) -> float:
+    """``cosim run`` (this tree's CLI in a subprocess): wall(2 * steps) - wall(steps), per step."""
+    import subprocess
+
+    env = {**os.environ, "PYTHONPATH": os.environ.get("DCW_COSIM_TREE", str(ROOT))}
+
+    def wall(n: int) -> float:
+        cmd = [sys.executable, "-m", "orchestrator.cli", "run", str(scenario), "--out", str(out), "--overwrite",
+               "-q", "--stop-time", repr(n * 1.0e-3)] + ([] if log else ["--no-log"])
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True, env=env)
+        return time.perf_counter() - t0
+    return (wall(2 * steps) - wall(steps)) / steps
+
+
 def _slave(path: Path, name: str, tmp: Path):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
@@ -147,13 +166,16 @@ def plain_per_step(osc_path: Path, spring_path: Path, steps: int, params: dict) 
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def measure(steps: int = 20000, repeats: int = 5, work: Path | None = None, process: bool = True) -> dict:
+def measure(steps: int = 20000, repeats: int = 5, work: Path | None = None, process: bool = True,
+            cli: bool = False) -> dict:
     """Medians over interleaved repeats of the three ways, µs per step, and the ratios to the plain loop."""
     work = work or ROOT / "build" / "bench" / "trivial_pair"
     osc, spring = build_pair(work / "fmus")
     scenario = work / "trivial_pair.yaml"
     scenario.write_text(SCENARIO.format(osc=osc, spring=spring, stop=steps * 1.0e-3))
-    times: dict[str, list[float]] = {"plain": [], "no_log": [], "logged": [], **({"logged_process": []} if process else {})}
+    times: dict[str, list[float]] = {"plain": [], "no_log": [], "logged": []}
+    times.update({"logged_process": []} if process else {})
+    times.update({"cli_no_log": [], "cli_logged": []} if cli else {})
     load = [os.getloadavg()[0]]
     for _ in range(repeats):
         times["plain"].append(plain_per_step(osc, spring, steps, {"x0": 1.0, "kc": 0.5}))
@@ -161,13 +183,18 @@ def measure(steps: int = 20000, repeats: int = 5, work: Path | None = None, proc
         times["logged"].append(cosim_per_step(scenario, steps, True, work / "logged"))
         if process:
             times["logged_process"].append(cosim_per_step(scenario, steps, True, work / "logged_p", "process"))
+        if cli:
+            times["cli_no_log"].append(cli_per_step(scenario, steps, False, work / "cli"))
+            times["cli_logged"].append(cli_per_step(scenario, steps, True, work / "cli"))
     load.append(os.getloadavg()[0])
     med = {k: statistics.median(v) * 1e6 for k, v in times.items()}
     return {"steps": steps, "repeats": repeats, "load_average_1min": load,
             "us_per_step_median": med, "us_per_step_all": {k: [x * 1e6 for x in v] for k, v in times.items()},
             "ratio_logged_to_plain": med["logged"] / med["plain"],
             "ratio_logged_process_to_plain": med.get("logged_process", math.nan) / med["plain"],
-            "ratio_no_log_to_plain": med["no_log"] / med["plain"]}
+            "ratio_no_log_to_plain": med["no_log"] / med["plain"],
+            **({"ratio_cli_logged_to_plain": med["cli_logged"] / med["plain"],
+                "ratio_cli_no_log_to_plain": med["cli_no_log"] / med["plain"]} if cli else {})}
 
 
 def main(argv=None) -> int:
@@ -175,8 +202,9 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--no-process", action="store_true", help="skip the process-writer variant")
+    ap.add_argument("--cli", action="store_true", help="also the real command line (crash guard included)")
     a = ap.parse_args(argv)
-    print(json.dumps(measure(a.steps, a.repeats, process=not a.no_process), indent=2))
+    print(json.dumps(measure(a.steps, a.repeats, process=not a.no_process, cli=a.cli), indent=2))
     return 0
 
 
