@@ -1,5 +1,6 @@
 """vstep.c: the internal RK4 steps of a communication step in one compiled call give the same numbers as the
-same steps driven from Python stage by stage (vkernel.rk4_step), bit for bit, fallback to that path included."""
+same steps driven from Python stage by stage (vkernel.rk4_step), bit for bit, the bogie-frame part contacts
+included (tests/test_vstep_body_track.py compares those with their numpy reference)."""
 import numpy as np
 import pytest
 
@@ -23,7 +24,7 @@ def _count_calls(monkeypatch):
     return calls
 
 
-def _history(m, state, one_call, n_comm, lower_bogie_m=0.0):
+def _history(m, state, one_call, n_comm, lower_bogie_m=0.45):
     """State, arc lengths, contact diagnostics and control-point kinematics after every communication step."""
     m.restore_state(state)
     if lower_bogie_m:
@@ -62,15 +63,25 @@ def test_one_call_equals_python_driven_over_2000_steps_derailing(derailed, monke
     assert max(out_a[f"wheel[{j}].derailed"] for j in range(1, 9)) == 1.0   # wheels off the rails
 
 
-def test_fallback_when_the_frame_parts_engage_is_exact(derailed, monkeypatch):
-    """A frame lowered near the rails: some steps need the bogie-frame part contacts, which vstep.c does not
-    evaluate; those (and the rest of their communication step) run from Python, with the same result."""
+def test_frame_parts_on_the_ground_in_the_one_call_are_exact(derailed, monkeypatch):
+    """The front frame lowered into the ground: the bogie-frame part contacts act in the first stages, and every
+    step still runs in the one call (vstep.c evaluates them, vs_body_track), with the Python-driven result."""
     m, state = derailed
     calls = _count_calls(monkeypatch)
-    a, out_a = _history(m, state, True, 60, lower_bogie_m=0.2)
+    a, out_a = _history(m, state, True, 60, lower_bogie_m=0.45)
     done, asked = np.array(calls).T
-    assert (done < asked).sum() >= 5 and done.sum() >= 50                  # both paths were used
-    b, out_b = _history(m, state, False, 60, lower_bogie_m=0.2)
+    assert np.array_equal(done, asked) and done.sum() == 240              # no fallback
+    stages = []
+    orig = type(m)._body_track_add_derivative
+
+    def counted(self, y, k):
+        k0 = k.copy()
+        orig(self, y, k)
+        stages.append(np.abs(k - k0).max())
+
+    monkeypatch.setattr(type(m), "_body_track_add_derivative", counted)
+    b, out_b = _history(m, state, False, 60, lower_bogie_m=0.45)
+    assert sum(s > 1.0 for s in stages) >= 5         # parts engaged (frame thrown up: > 100 m/s² at first)
     assert np.array_equal(a, b)
     assert out_a == out_b
 

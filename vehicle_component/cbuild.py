@@ -1,7 +1,8 @@
 """The compiled kernels of the vehicle: one plain shared library, built when the package is installed.
 
 Sources (C99, libm only): vkernel.c (right-hand side, kinematics, track), vstep.c (whole RK4 steps in one
-call), contact/kernel.c (wheel–rail contact), track_structure/tkernel.c (sleepers, ballast, rails) and
+call), contact/kernel.c (wheel–rail contact), contact/body_track.c (bogie-frame parts against the rails and
+the ground), track_structure/tkernel.c (sleepers, ballast, rails) and
 kernels_id.c (the hash of these sources, compiled in). ``pip install .`` / ``pip install -e .`` build the
 library with setuptools (setup.py: an Extension linked as a plain shared library and loaded with ctypes, no
 Python C API), and ``cosim build`` ships it in Vehicle.fmu's ``resources/binaries/<platform>/``; a missing C
@@ -25,7 +26,8 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-SOURCES = ("vkernel.c", "vstep.c", "contact/kernel.c", "track_structure/tkernel.c", "kernels_id.c")
+SOURCES = ("vkernel.c", "vstep.c", "contact/kernel.c", "contact/body_track.c", "track_structure/tkernel.c",
+           "kernels_id.c")
 LIB_STEM = "_dcw_kernels"
 REBUILD = ("pip install -e . (or `python setup.py build_ext --inplace` in the source tree)")
 

@@ -197,7 +197,13 @@ class VehicleModel:
         return force, torque, R
 
     def _body_track_add_derivative(self, y, k):
-        """Add the part contacts to a stage derivative k (84,) computed without them (compiled path)."""
+        """Add the part contacts to a stage derivative k (84,) computed without them (compiled path: vstep.c's
+        vs_body_track, the function the one-call step uses; `_body_track_add_derivative_numpy` is its
+        reference)."""
+        self._kernel.body_track(self, np.ascontiguousarray(y, dtype=float), self._ref_s, k)
+
+    def _body_track_add_derivative_numpy(self, y, k):
+        """The numpy reference of `_body_track_add_derivative` (`_body_track_wrench`, Eq. B1 in numpy)."""
         force, torque, R = self._body_track_wrench(y)
         acc = force * self._minv
         wdot = np.matmul(R.transpose(0, 2, 1), torque[:, :, None])[:, :, 0] * self._Jinv
@@ -446,7 +452,7 @@ class VehicleModel:
     def _compiled_steps(self, t_end, n) -> int:
         """How many of the n internal steps towards t_end one call of vstep.c did: 0 outside the configurations
         it covers (no compiled kernels, a contact other than the compiled default one, initialisation
-        damping); fewer than n when a step needs the bogie-frame part contacts (the rest run from Python)."""
+        damping); fewer than n only when a step meets non-finite contact inputs (the rest run from Python)."""
         kern = self._kernel
         if (kern is None or kern.can_step is False or not self.step_in_one_call or self._extra_forces is not None
                 or self._stage_post is not None):

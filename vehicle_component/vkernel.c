@@ -407,27 +407,51 @@ void vk_track_update(const vk_model *m, const double *y, double *s, double *ref)
     vk_reference(m->trk, m->gpsi, m->gx, m->gy, m->gk, m->gdk, s, NWS, ref);
 }
 
+/* the track frame of a point p: *s projected `iterations` times from its guess (Track.project, in place), then
+ * the origin (3, on the centreline at z = 0) and T (9, track -> global) there (Track.frames) */
+void vk_track_frame(const vk_model *m, const double *p, double *s, int iterations, double *origin, double *T) {
+    double c[4], cps, sps, cph, sph, phi;
+    for (int it = 0; it < iterations; it++) {
+        double cs, sn, ex, ey;
+        centreline(m->trk, m->gpsi, m->gx, m->gy, m->gk, m->gdk, *s, c);
+        cs = cos(c[2]); sn = sin(c[2]);
+        ex = p[0] - c[0]; ey = p[1] - c[1];
+        *s = *s + (ex * cs + ey * sn) / (1.0 - c[3] * (-ex * sn + ey * cs));
+    }
+    centreline(m->trk, m->gpsi, m->gx, m->gy, m->gk, m->gdk, *s, c);
+    phi = m->trk[4] * ramp(m->trk, *s);
+    cps = cos(c[2]); sps = sin(c[2]); cph = cos(phi); sph = sin(phi);
+    T[0] = cps; T[1] = -sps * cph; T[2] = sps * sph;
+    T[3] = sps; T[4] = cps * cph;  T[5] = -cps * sph;
+    T[6] = 0.0; T[7] = sph;        T[8] = cph;
+    origin[0] = c[0]; origin[1] = c[1]; origin[2] = 0.0;
+}
+
+/* k[42:84] += the accelerations of global forces and torques (7 x 3, about the centres) on the free bodies:
+ * force / m and J^-1 R^T torque (VehicleModel._body_track_add_derivative) */
+void vk_add_wrench_rates(const vk_model *m, const double *y, const double *force, const double *torque,
+                         double *k) {
+    for (int b = 0; b < NB; b++) {
+        double R[9], tb[3];
+        if (m->fixed[b]) continue;
+        rotation(y + 21 + 3 * b, R);
+        mtv(R, torque + 3 * b, tb);
+        for (int a = 0; a < 3; a++) {
+            k[42 + 3 * b + a] += force[3 * b + a] * (1.0 / m->mass[b]);
+            k[63 + 3 * b + a] += tb[a] * (1.0 / m->J[3 * b + a]);
+        }
+    }
+}
+
 /* track-relative offsets of the 7 bodies (VehicleModel.body_track_offsets): arc length s (in place, projected
  * `iterations` times from the guess), lateral y and vertical z in the track frame, yaw relative to it;
  * out (4 x 7) rows s, y, z, yaw */
 void vk_body_offsets(const vk_model *m, const double *y, double *s, int iterations, double *out) {
     for (int b = 0; b < NB; b++) {
         const double *r = y + 3 * b;
-        double c[4], R[9], T[9], e[3], pos[3], M[9], a[3], cps, sps, cph, sph, phi;
-        for (int it = 0; it < iterations; it++) {
-            double cs, sn, ex, ey;
-            centreline(m->trk, m->gpsi, m->gx, m->gy, m->gk, m->gdk, s[b], c);
-            cs = cos(c[2]); sn = sin(c[2]);
-            ex = r[0] - c[0]; ey = r[1] - c[1];
-            s[b] = s[b] + (ex * cs + ey * sn) / (1.0 - c[3] * (-ex * sn + ey * cs));
-        }
-        centreline(m->trk, m->gpsi, m->gx, m->gy, m->gk, m->gdk, s[b], c);
-        phi = m->trk[4] * ramp(m->trk, s[b]);
-        cps = cos(c[2]); sps = sin(c[2]); cph = cos(phi); sph = sin(phi);
-        T[0] = cps; T[1] = -sps * cph; T[2] = sps * sph;
-        T[3] = sps; T[4] = cps * cph;  T[5] = -cps * sph;
-        T[6] = 0.0; T[7] = sph;        T[8] = cph;
-        e[0] = r[0] - c[0]; e[1] = r[1] - c[1]; e[2] = r[2];
+        double o[3], R[9], T[9], e[3], pos[3], M[9], a[3];
+        vk_track_frame(m, r, s + b, iterations, o, T);
+        e[0] = r[0] - o[0]; e[1] = r[1] - o[1]; e[2] = r[2];
         mtv(T, e, pos);
         rotation(y + 21 + 3 * b, R);
         for (int i = 0; i < 3; i++)

@@ -55,6 +55,10 @@ def load():
                              ctypes.c_double, VP, VP, ctypes.c_int, VP, VP]
     lib.vs_cp_kinematics.restype = None
     lib.vs_cp_kinematics.argtypes = [VP, VP, VP]
+    lib.vs_body_track.restype = None
+    lib.vs_body_track.argtypes = [VP, VP, VP, VP, VP, VP, VP]
+    lib.dcw_sphere_wrench.restype = ctypes.c_double
+    lib.dcw_sphere_wrench.argtypes = [VP, VP, VP, ctypes.c_double, VP, VP]
     _DECLARED = True
     return lib
 
@@ -78,7 +82,8 @@ class _StepContext(ctypes.Structure):
     _fields_ = [("use_contact", ctypes.c_int), ("r0h", ctypes.c_double), ("prm", VP), ("tab", VP),
                 ("n_u", ctypes.c_int), ("n_phi", ctypes.c_int), ("acc", VP), ("cout", VP), ("bt", ctypes.c_int),
                 ("bt_gate", ctypes.c_double), ("bt_limit", ctypes.c_double), ("bt_n", ctypes.c_int * 2),
-                ("bt_c", VP), ("bt_r", ctypes.c_double * 2), ("ncp", ctypes.c_int), ("cpb", VP), ("cpl", VP)]
+                ("bt_c", VP), ("bt_r", ctypes.c_double * 2), ("ncp", ctypes.c_int), ("cpb", VP), ("cpl", VP),
+                ("bt_rad", VP), ("bt_prm", VP), ("bt_ovl", VP)]
 
 
 class VehicleKernel:
@@ -166,12 +171,17 @@ class VehicleKernel:
         self._why = np.zeros(1, dtype=np.intc)
         self.vstep = ctypes.addressof(ctx)
         self.can_step = None
+        self.bt_ready = False
+        self.bt_ovl = np.zeros(1)
+        self.bt_force = np.zeros((7, 3))
+        self.bt_torque = np.zeros((7, 3))
 
     def _step_contact(self, model):
         """Contact and bogie-frame part data of vs_ctx; self.can_step False when the contact is not the
         compiled default one (then every step runs on the Python-driven path)."""
         c, ctx = model.contact, self._ctx
         self.can_step = True
+        self._body_track_context(model)
         if c is not None:
             from .contact import WheelRailContact
             from .contact.ckernel import field_layout
@@ -183,15 +193,38 @@ class VehicleKernel:
             ctx.use_contact, ctx.r0h = 1, float(model.wheelset_height_m)
             ctx.prm, ctx.tab, ctx.n_u, ctx.n_phi = _p(c._prm), _p(c._data), c._nu, c._np
             ctx.acc, ctx.cout = _p(c._acc), _p(cout)
-        if getattr(model, "body_track", None) is not None:
-            bogies = model._bt_bogie
-            centres = np.ascontiguousarray([x for b in (1, 2) for x in bogies[b][0]], dtype=float)
-            self._keep.append(centres)
-            ctx.bt, ctx.bt_gate = 1, float(model.BODY_TRACK_GATE_DEPTH_M)
-            ctx.bt_limit = 0.01 + 0.8 / 1.5 * abs(model.track.params.cant_m)
-            ctx.bt_n[0], ctx.bt_n[1] = len(bogies[1][0]), len(bogies[2][0])
-            ctx.bt_r[0], ctx.bt_r[1] = bogies[1][1], bogies[2][1]
-            ctx.bt_c = _p(centres)
+
+    def _body_track_context(self, model):
+        """The bogie-frame parts of vs_ctx (model.body_track: bodies 1 and 2 only, in their order), once."""
+        bt, ctx = getattr(model, "body_track", None), self._ctx
+        if self.bt_ready or bt is None:
+            return
+        if not set(bt.body.tolist()) <= {1, 2}:
+            raise ValueError("VehicleKernel: the compiled bogie-frame part contacts take parts of bodies 1 and 2")
+        order = np.concatenate([np.where(bt.body == b)[0] for b in (1, 2)])
+        centres = np.ascontiguousarray(bt.centre_m[order], dtype=float)
+        radii = np.ascontiguousarray(bt.radius_m[order], dtype=float)
+        prm = np.ascontiguousarray(np.r_[bt.h_g, bt.k[0], bt.c[0], bt.mu[0], bt.k[1], bt.c[1], bt.mu[1], bt.v_reg,
+                                         bt.ramp, bt.rails.reshape(-1)], dtype=float)
+        self._keep += [centres, radii, prm]
+        ctx.bt, ctx.bt_gate = 1, float(model.BODY_TRACK_GATE_DEPTH_M)
+        ctx.bt_limit = 0.01 + 0.8 / 1.5 * abs(model.track.params.cant_m)
+        ctx.bt_n[0], ctx.bt_n[1] = int((bt.body == 1).sum()), int((bt.body == 2).sum())
+        ctx.bt_r[0], ctx.bt_r[1] = (float(bt.radius_m[bt.body == b].max(initial=0.0)) for b in (1, 2))
+        ctx.bt_c, ctx.bt_rad, ctx.bt_prm, ctx.bt_ovl = _p(centres), _p(radii), _p(prm), _p(self.bt_ovl)
+        self.bt_ready = True
+
+    def body_track(self, model, y, s_ref, k=None):
+        """Global forces and torques (7, 3) of the bogie-frame parts at state y (vstep.c vs_body_track: the
+        same law and frames as VehicleModel._body_track_wrench), views of reused buffers; their accelerations
+        added to k (84) in place when given. model._bt_overlap_m takes the largest rail overlap."""
+        self._body_track_context(model)
+        s_ref = np.ascontiguousarray(s_ref, dtype=np.float64)
+        self.bt_ovl[0] = model._bt_overlap_m
+        self.lib.vs_body_track(self.sp, self.vstep, _p(y), _p(s_ref), _p(self.bt_force), _p(self.bt_torque),
+                               None if k is None else _p(k))
+        model._bt_overlap_m = float(self.bt_ovl[0])
+        return self.bt_force, self.bt_torque
 
     def steps(self, model, t_end, n):
         """Up to n internal steps of model (state, arc lengths, reference, time) in one call (vstep.c); the
@@ -205,12 +238,14 @@ class VehicleKernel:
         if not (model._s_ws.flags.c_contiguous and model._s_ws.dtype == np.float64):
             model._s_ws = np.ascontiguousarray(model._s_ws, dtype=np.float64)
         self._t[0] = model.time_s
+        self.bt_ovl[0] = model._bt_overlap_m
         done = self.lib.vs_steps(self.sp, self.vstep, _p(self._t), t_end, model.internal_step_s, n, _p(y),
                                  _p(model._s_ws), self.pref, float(model.traction_force_N),
                                  _p(model.elements.fail_time_s), _p(model._cp_force), int(model._cp_force_active),
                                  _p(self.cp_state), _p(self._why))
         model._y = y
         model.time_s = float(self._t[0])
+        model._bt_overlap_m = float(self.bt_ovl[0])
         return done, int(self._why[0]) == 0
 
     def body_offsets(self, y, s_guess, iterations=4):

@@ -3,13 +3,14 @@
  * (vk_kinematics), the wheel-rail contact (dcw_contact_eval, contact/kernel.c), the right-hand side
  * (vk_rhs_m) and the stage state (vk_axpy); per step the RK4 combination, the projection of the wheelset arc
  * lengths and the next step's track reference (vk_track_update); after the last step the control-point
- * kinematics. Same operations in the same order as the Python-driven path, so the results are bit-identical
- * (tests/test_vstep.py).
+ * kinematics. The bogie-frame parts against the rails and the ground (contact/body_track.c, Eq. B1) are added
+ * to a stage derivative when they are engaged (some wheel deeper than the gate and a frame point lower than
+ * the rail-top bound, VehicleModel._body_track_engaged); the Python-driven path calls the same function
+ * (vs_body_track). Same operations in the same order as the Python-driven path, so the results are
+ * bit-identical (tests/test_vstep.py).
  *
- * A step that would need what this loop does not evaluate (the bogie-frame parts against the rails, engaged
- * when some wheel is deeper than the gate and a frame point lower than the rail-top bound, see
- * VehicleModel._body_track_engaged; non-finite contact inputs) is not committed: the call returns the number
- * of steps done and the caller runs the rest on the Python-driven path. */
+ * A step with non-finite contact inputs is not committed: the call returns the number of steps done and the
+ * caller runs the rest on the Python-driven path (which raises the contact's clear error). */
 #include <math.h>
 
 #define NB 7
@@ -26,6 +27,11 @@ void vk_rk4_combine(const double *y, double h, const double *k1, const double *k
 void vk_kinematics(const double *y, const double *ref, double r0h, double *fields, double *Tout, double *sout);
 void vk_track_update(const vk_model *m, const double *y, double *s, double *ref);
 void vk_rotation(const double *ang, double *R);       /* as rotations.rotation_matrices */
+void vk_track_frame(const vk_model *m, const double *p, double *s, int iterations, double *origin, double *T);
+void vk_add_wrench_rates(const vk_model *m, const double *y, const double *force, const double *torque,
+                         double *k);
+double dcw_sphere_wrench(const double *prm, const double *pos, const double *vel, double rad, double *F,
+                         double *M);   /* contact/body_track.c */
 int dcw_contact_eval(int n, int stride, const double *in, const double *prm, const double *tab,
                      int n_u, int n_phi, double *out, double *acc);
 
@@ -42,6 +48,9 @@ typedef struct {
     const double *bt_c;              /* their centres in the bogie frame, bogie 1 then bogie 2 (3 each) */
     double bt_r[2];                  /* the largest part radius per bogie */
     int ncp; const int *cpb; const double *cpl;   /* control points: body, local position */
+    const double *bt_rad;            /* radius per part (bt_c's order) */
+    const double *bt_prm;            /* the law's parameters (dcw_sphere_wrench) */
+    double *bt_ovl;                  /* max= the parts' largest rail overlap (VehicleModel._bt_overlap_m) */
 } vs_ctx;
 
 /* VehicleModel._body_track_engaged at stage state y, after the stage's contact evaluation */
@@ -59,6 +68,55 @@ static int body_track_engaged(const vs_ctx *c, const double *y) {
         if (y[3 * b + 2] + lo - c->bt_r[q] < c->bt_limit) return 1;
     }
     return 0;
+}
+
+/* VehicleModel._body_track_wrench: global forces and torques (7 x 3, about the centres) of the bogie-frame
+ * parts at state y, each part in the track frame at its arc length (projected twice from the mean reference
+ * arc length s_ref of its bogie's wheelsets plus its x offset); max= the rail overlap into *bt_ovl */
+static void bt_wrench(const vs_ctx *c, const vk_model *m, const double *y, const double *s_ref, double *force,
+                      double *torque) {
+    const double *cent = c->bt_c, *rad = c->bt_rad;
+    for (int i = 0; i < 3 * NB; i++) force[i] = torque[i] = 0.0;
+    for (int q = 0; q < 2; q++) {
+        const int b = q + 1;
+        const double *r = y + 3 * b, *v = y + 42 + 3 * b, *w = y + 63 + 3 * b;
+        double R[9], wg[3], s_mid = (s_ref[2 * q] + s_ref[2 * q + 1]) / 2.0;
+        vk_rotation(y + 21 + 3 * b, R);
+        for (int i = 0; i < 3; i++) wg[i] = R[3 * i] * w[0] + R[3 * i + 1] * w[1] + R[3 * i + 2] * w[2];
+        for (int p = 0; p < c->bt_n[q]; p++, cent += 3, rad++) {
+            double arm[3], cp[3], vc[3], o[3], T[9], e[3], pos[3], vel[3], F[3], M[3], s = 0.0, ovl;
+            for (int i = 0; i < 3; i++) arm[i] = R[3 * i] * cent[0] + R[3 * i + 1] * cent[1] + R[3 * i + 2] * cent[2];
+            for (int i = 0; i < 3; i++) cp[i] = r[i] + arm[i];
+            vc[0] = v[0] + (wg[1] * arm[2] - wg[2] * arm[1]);
+            vc[1] = v[1] + (wg[2] * arm[0] - wg[0] * arm[2]);
+            vc[2] = v[2] + (wg[0] * arm[1] - wg[1] * arm[0]);
+            s = s_mid + arm[0];
+            vk_track_frame(m, cp, &s, 2, o, T);
+            for (int i = 0; i < 3; i++) e[i] = cp[i] - o[i];
+            for (int i = 0; i < 3; i++) {
+                pos[i] = T[i] * e[0] + T[3 + i] * e[1] + T[6 + i] * e[2];
+                vel[i] = T[i] * vc[0] + T[3 + i] * vc[1] + T[6 + i] * vc[2];
+            }
+            ovl = dcw_sphere_wrench(c->bt_prm, pos, vel, *rad, F, M);
+            if (ovl > *c->bt_ovl) *c->bt_ovl = ovl;
+            for (int i = 0; i < 3; i++) {
+                const double Fg = T[3 * i] * F[0] + T[3 * i + 1] * F[1] + T[3 * i + 2] * F[2];
+                e[i] = Fg;
+                force[3 * b + i] += Fg;
+            }
+            torque[3 * b + 0] += (T[0] * M[0] + T[1] * M[1] + T[2] * M[2]) + (arm[1] * e[2] - arm[2] * e[1]);
+            torque[3 * b + 1] += (T[3] * M[0] + T[4] * M[1] + T[5] * M[2]) + (arm[2] * e[0] - arm[0] * e[2]);
+            torque[3 * b + 2] += (T[6] * M[0] + T[7] * M[1] + T[8] * M[2]) + (arm[0] * e[1] - arm[1] * e[0]);
+        }
+    }
+}
+
+/* the bogie-frame part contacts at state y: global force and torque (7 x 3) out, and, when k is not NULL,
+ * their accelerations added to the stage derivative k (84) (VehicleModel._body_track_add_derivative) */
+void vs_body_track(const vk_model *m, const vs_ctx *c, const double *y, const double *s_ref, double *force,
+                   double *torque, double *k) {
+    bt_wrench(c, m, y, s_ref, force, torque);
+    if (k) vk_add_wrench_rates(m, y, force, torque, k);
 }
 
 /* control-point positions and velocities (ncp x 6: x, y, z, vx, vy, vz), global (VehicleModel._cp_kinematics) */
@@ -81,12 +139,13 @@ void vs_cp_kinematics(const vs_ctx *c, const double *y, double *out) {
     }
 }
 
-/* One RK4 step of h from (t, y) into yn; 0, or 1 (body-track parts engaged) / 2 (non-finite contact input)
- * when the step cannot be done here. */
-static int rk4(const vk_model *m, const vs_ctx *c, double t, double h, const double *y, const double *ref,
-               double traction, const double *fail, const double *cpF, int cp_active, double *yn) {
+/* One RK4 step of h from (t, y) into yn (s: the wheelsets' reference arc lengths of ref); 0, or 2 (non-finite
+ * contact input) when the step cannot be done here. */
+static int rk4(const vk_model *m, const vs_ctx *c, double t, double h, const double *y, const double *s,
+               const double *ref, double traction, const double *fail, const double *cpF, int cp_active,
+               double *yn) {
     static const double z12[12] = {0}, z36[36] = {0};
-    double ys[NY], k[4][NY], fields[11 * NWS], T[36], ds[NWS];
+    double ys[NY], k[4][NY], fields[11 * NWS], T[36], ds[NWS], bf[3 * NB], bm[3 * NB];
     const double ts[4] = {t, t + 0.5 * h, t + 0.5 * h, t + h}, coef[3] = {0.5 * h, 0.5 * h, h};
     for (int i = 0; i < 4; i++) {
         const double *py = i == 0 ? y : ys;
@@ -94,7 +153,7 @@ static int rk4(const vk_model *m, const vs_ctx *c, double t, double h, const dou
             vk_kinematics(py, ref, c->r0h, fields, T, ds);
             if (dcw_contact_eval(NWS, NWS, fields, c->prm, c->tab, c->n_u, c->n_phi, c->cout, c->acc)) return 2;
             vk_rhs_m(m, ts[i], py, traction, fail, cpF, cp_active, 1, c->cout, c->cout + 12, T, k[i]);
-            if (c->bt && body_track_engaged(c, py)) return 1;
+            if (c->bt && body_track_engaged(c, py)) vs_body_track(m, c, py, s, bf, bm, k[i]);
         } else {
             vk_rhs_m(m, ts[i], py, traction, fail, cpF, cp_active, 0, z12, z12, z36, k[i]);
         }
@@ -107,8 +166,8 @@ static int rk4(const vk_model *m, const vs_ctx *c, double t, double h, const dou
 /* n internal steps of h0 from time *t (the last one shortened to end at t_end, as VehicleModel.step), state y
  * (84), wheelset arc lengths s (4) and the track reference ref of s (4 x 9), all advanced in place; cp_out
  * (ncp x 6) receives the control-point kinematics when every step was done. Returns the number of steps
- * done; *why: 0 all done, 1 body-track parts engaged, 2 non-finite contact input (the step in question left
- * to the caller, with the contact diagnostics as before it). */
+ * done; *why: 0 all done, 2 non-finite contact input (the step in question left to the caller, with the
+ * contact diagnostics as before it). */
 int vs_steps(const vk_model *m, const vs_ctx *c, double *t, double t_end, double h0, int n, double *y, double *s,
              double *ref, double traction, const double *fail, const double *cpF, int cp_active, double *cp_out,
              int *why) {
@@ -116,14 +175,16 @@ int vs_steps(const vk_model *m, const vs_ctx *c, double *t, double t_end, double
     *why = 0;
     for (int i = 0; i < n; i++) {
         double h = h0, acc0 = c->acc ? c->acc[0] : 0.0, acc1 = c->acc ? c->acc[1] : 0.0;
+        double ovl0 = c->bt ? *c->bt_ovl : 0.0;
         if (i == n - 1 && t_end - *t < h0) h = t_end - *t;
         if (h <= 0) break;
-        *why = rk4(m, c, *t, h, y, ref, traction, fail, cpF, cp_active, yn);
+        *why = rk4(m, c, *t, h, y, s, ref, traction, fail, cpF, cp_active, yn);
         if (*why) {
             if (c->acc) {       /* no contact: no diagnostics accumulator */
                 c->acc[0] = acc0;
                 c->acc[1] = acc1;
             }
+            if (c->bt) *c->bt_ovl = ovl0;
             return i;
         }
         for (int q = 0; q < NY; q++) y[q] = yn[q];
