@@ -217,9 +217,8 @@ class Vehicle(Fmi2Slave):
         self._stale = True
 
     def _refresh_outputs(self):
-        vals = list(proto_outputs(self.model).values())
-        o = self.io.out
-        o[self.out_start:self.out_start + len(vals)] = vals
+        vals = self.model.output_array()          # the values of outputs(), in out_names order
+        self.io.out[self.out_start:self.out_start + vals.size] = vals
         self._stale = False
 
     def _build_inputs(self):

@@ -133,3 +133,26 @@ def test_derailed_segment_in_one_call_matches_the_numpy_backend(pair, monkeypatc
         assert m.contact_diag[1] == pytest.approx(ref.contact_diag[1], rel=1e-9, abs=1e-12)
     assert calls == [(4, 4)] * 10                         # every internal step in the one call
     assert m.contact_diag[1] > 0.0                         # the rail overlap reached the diagnostics
+
+
+def test_output_extras_match_numpy_on_random_states(pair):
+    """vk_output_extras (bogie yaw relative to the carbody, overlap of rigid parts beyond their laws' travel)
+    against the numpy formulas on states with the bogies displaced into their stops, some elements failed."""
+    m, _ = pair
+    rng = np.random.default_rng(3)
+    over = 0
+    for i in range(60):
+        m.initialize("nominal")
+        y = m._y.copy()
+        y[0:21] += rng.normal(0.0, 0.04, 21)
+        y[21:42] += rng.normal(0.0, 0.03, 21)
+        m.set_state_vector(y)
+        if i % 3 == 0:
+            m.fail_element(str(rng.choice(m.elements.names)), 0.0)
+        m.time_s = 0.1
+        assert np.abs(m.bogie_yaw_rel_carbody_rad() - m.bogie_yaw_rel_carbody_rad_numpy()).max() <= 1e-12
+        ref = m.max_overlap_frame_m_numpy()
+        assert m.max_overlap_frame_m() == pytest.approx(ref, rel=1e-9, abs=1e-12)
+        over += ref > 0.0
+        m.elements.set_fail_times(np.full(m.elements.n, np.inf))
+    assert over >= 20                                        # stops and faces overlapping in many states

@@ -36,6 +36,7 @@ from .wheelset_track import WheelsetTrackKinematics
 
 NB = 7
 WS = slice(3, 7)
+N_TRACK_OUTPUTS = len(track_output_names())
 
 
 def _unit_from_name(field: str) -> str:
@@ -673,7 +674,7 @@ class VehicleModel:
         (compiled: vkernel.c vk_body_offsets, the same formulas)."""
         if self._kernel is not None:
             guess = self.start_s_m + self.topo.nominal_m[:, 0] + self.time_s * self.speed_m_s
-            return tuple(self._kernel.body_offsets(np.ascontiguousarray(self._y), guess))
+            return tuple(self._kernel.body_offsets(self._y, guess).copy())
         return self.body_track_offsets_numpy()
 
     def body_track_offsets_numpy(self):
@@ -709,35 +710,58 @@ class VehicleModel:
 
     def output_array(self) -> np.ndarray:
         """The values of `outputs()` as one float64 array, in `output_names()` order."""
-        y = self._y
-        per_body = np.column_stack([y[0:21].reshape(NB, 3), y[21:42].reshape(NB, 3), y[42:63].reshape(NB, 3),
-                                    y[63:84].reshape(NB, 3), *self.body_track_offsets()])
-        res, _ = self.contact_result()
-        if res is not None:
-            wheels = np.stack([res.Q_N, res.Y_N, (np.asarray(res.derailed) != 0).astype(float),
-                               np.asarray(res.state, dtype=float)], axis=-1)
+        y, kern = self._y, self._kernel
+        n_body = len(self.BODY_OUTPUTS) * NB
+        out = np.empty(1 + n_body + 32 + 7 + N_TRACK_OUTPUTS)
+        out[0] = self.time_s
+        per_body = out[1:1 + n_body].reshape(NB, len(self.BODY_OUTPUTS))
+        per_body[:, :12] = y.reshape(4, NB, 3).transpose(1, 0, 2).reshape(NB, 12)
+        if kern is not None:
+            guess = self.start_s_m + self.topo.nominal_m[:, 0] + self.time_s * self.speed_m_s
+            per_body[:, 12:] = kern.body_offsets(y, guess).T
         else:
-            wheels = np.tile([0.0, 0.0, 0.0, -1.0], (4, 2, 1))
-        yaw_rel = self.bogie_yaw_rel_carbody_rad()
+            per_body[:, 12:] = np.transpose(self.body_track_offsets_numpy())
+        res, _ = self.contact_result()
+        wheels = out[1 + n_body:33 + n_body].reshape(4, 2, 4)
+        if res is not None:
+            wheels[..., 0], wheels[..., 1] = res.Q_N, res.Y_N
+            wheels[..., 2], wheels[..., 3] = np.asarray(res.derailed) != 0, res.state
+        else:
+            wheels[:] = (0.0, 0.0, 0.0, -1.0)
+        if kern is not None:
+            yaw0, yaw1, frame = kern.output_extras(self)
+        else:
+            (yaw0, yaw1), frame = self.bogie_yaw_rel_carbody_rad_numpy(), self.max_overlap_frame_m_numpy()
         ood, overlap = getattr(self, "contact_diag", (0, 0.0))
-        frame = self.max_overlap_frame_m()
         # the largest overlap of two bodies, or of a body and a rail or the ground, beyond a law's own travel
-        rest = [self.traction_force_N, yaw_rel[0], yaw_rel[1], ood, overlap, frame, max(frame, overlap)]
+        out[33 + n_body:40 + n_body] = (self.traction_force_N, yaw0, yaw1, ood, overlap, frame, max(frame, overlap))
         track, codes = track_output_values(self, res)
         if codes is not None:
             wheels[:, :, 3] = codes.reshape(4, 2)
-        return np.concatenate([[self.time_s], per_body.reshape(-1), wheels.reshape(-1), np.array(rest, dtype=float),
-                               track])
+        out[40 + n_body:] = track
+        return out
 
     def bogie_yaw_rel_carbody_rad(self) -> np.ndarray:
         """(2,) yaw of each bogie frame relative to the carbody (rad, + = bogie nose to the left): the first
-        Tait-Bryan angle of R_carbody^T R_bogie."""
+        Tait-Bryan angle of R_carbody^T R_bogie (compiled: vkernel.c vk_output_extras)."""
+        if self._kernel is not None:
+            return self._kernel.output_extras(self)[:2].copy()
+        return self.bogie_yaw_rel_carbody_rad_numpy()
+
+    def bogie_yaw_rel_carbody_rad_numpy(self) -> np.ndarray:
+        """The numpy reference of `bogie_yaw_rel_carbody_rad`."""
         R = rotation_matrices(self._views(self._y)[1])
         rel = angles_from_matrix(np.einsum("ji,njk->nik", R[0], R[1:3]))
         return rel[:, 0]
 
     def max_overlap_frame_m(self) -> float:
         """Largest overlap of rigid parts at the frame confinement and the bogie-carbody stops beyond their
-        laws' own travel (`ForceElements.overlap_m`), m."""
+        laws' own travel (`ForceElements.overlap_m`), m (compiled: vkernel.c vk_output_extras)."""
+        if self._kernel is not None:
+            return float(self._kernel.output_extras(self)[2])
+        return self.max_overlap_frame_m_numpy()
+
+    def max_overlap_frame_m_numpy(self) -> float:
+        """The numpy reference of `max_overlap_frame_m`."""
         r, ang, _, _ = self._views(self._y)
         return self.elements.overlap_m(self.time_s, r, rotation_matrices(ang))

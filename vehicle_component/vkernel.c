@@ -464,3 +464,41 @@ void vk_body_offsets(const vk_model *m, const double *y, double *s, int iteratio
         out[3 * NB + b] = a[0];
     }
 }
+
+/* outputs of VehicleModel.output_array that need the bodies' rotations: out[0..1] the yaw of bogies 1 and 2
+ * relative to the carbody (bogie_yaw_rel_carbody_rad: the first Tait-Bryan angle of R_0^T R_b), out[2] the
+ * largest overlap of rigid parts beyond the laws' own travel (ForceElements.overlap_m) over the nc counted
+ * elements cnt not failed at t: |d_a| - clearance of a stop (stop[3e + a]), s d_a - gap of a face
+ * (unilateral elements), less allow[e]; 0 when none overlaps */
+void vk_output_extras(const vk_model *m, double t, const double *y, const double *fail, int nc, const int *cnt,
+                      const double *allow, const int *stop, double *out) {
+    double R[NB][9], best = 0.0;
+    const double *r = y;
+    for (int b = 0; b < NB; b++) rotation(y + 21 + 3 * b, R[b]);
+    for (int q = 0; q < 2; q++) {
+        const double *A = R[0], *B = R[q + 1];
+        double m01 = A[0] * B[1] + A[3] * B[4] + A[6] * B[7], m11 = A[1] * B[1] + A[4] * B[4] + A[7] * B[7];
+        out[q] = atan2(-m01, m11);
+    }
+    for (int k = 0; k < nc; k++) {
+        int e = cnt[k], i = m->bi[e], j = m->bj[e];
+        double rsi[3], rsj[3], u[3], d[3], pen = -INFINITY;
+        if (!(t < fail[e])) continue;
+        mv(R[i], m->si + 3 * e, rsi);
+        mv(R[j], m->sj + 3 * e, rsj);
+        for (int a = 0; a < 3; a++) u[a] = ((r[3 * j + a] + rsj[a]) - r[3 * i + a]) - rsi[a];
+        mtv(R[i], u, d);
+        for (int a = 0; a < 3; a++) d[a] -= m->d0[3 * e + a];
+        if (m->uni[e]) {
+            for (int f = 0; f < 6; f++) {
+                double g = ((f & 1) ? -1.0 : 1.0) * d[f >> 1] - m->unip[11 * e + f];
+                if (g > pen) pen = g;
+            }
+        } else {
+            for (int a = 0; a < 3; a++)
+                if (stop[3 * e + a] && fabs(d[a]) - m->gap[3 * e + a] > pen) pen = fabs(d[a]) - m->gap[3 * e + a];
+        }
+        if (pen - allow[e] > best) best = pen - allow[e];
+    }
+    out[2] = best;
+}

@@ -16,6 +16,7 @@ from . import cbuild
 D = ctypes.POINTER(ctypes.c_double)
 I = ctypes.POINTER(ctypes.c_int)
 VP = ctypes.c_void_p
+NB = 7
 _DECLARED = False
 
 def load():
@@ -55,6 +56,8 @@ def load():
                              ctypes.c_double, VP, VP, ctypes.c_int, VP, VP]
     lib.vs_cp_kinematics.restype = None
     lib.vs_cp_kinematics.argtypes = [VP, VP, VP]
+    lib.vk_output_extras.restype = None
+    lib.vk_output_extras.argtypes = [VP, ctypes.c_double, VP, VP, ctypes.c_int, VP, VP, VP, VP]
     lib.vs_body_track.restype = None
     lib.vs_body_track.argtypes = [VP, VP, VP, VP, VP, VP, VP]
     lib.dcw_sphere_wrench.restype = ctypes.c_double
@@ -128,6 +131,14 @@ class VehicleKernel:
                                                          for a in (te, ta, tk, toff, tn))
         self.tx = np.concatenate(xs) if xs else np.zeros(1)
         self.tf = np.concatenate(fs) if fs else np.zeros(1)
+        self.counted = np.ascontiguousarray(el.counted, dtype=np.intc)
+        self.allowance = np.ascontiguousarray(el.allowance, dtype=float)
+        self.stop = np.ascontiguousarray(((el.kb > 0) & np.isfinite(el.gap)).reshape(-1), dtype=np.intc)
+        self.extras = np.zeros(3)
+        self.offsets = np.zeros((4, NB))
+        self._oy, self._os, self._ofail = np.zeros(84), np.zeros(NB), np.zeros(el.n)
+        self._poy, self._pos, self._pofail, self._poff = (_p(a) for a in (self._oy, self._os, self._ofail, self.offsets))
+        self._pextra = (_p(self.counted), _p(self.allowance), _p(self.stop), _p(self.extras))
         self.cpb = np.ascontiguousarray(model.topo.cp_body, dtype=np.intc)
         self.cpl = np.ascontiguousarray(model.topo.cp_local_m, dtype=float).reshape(-1)
         tr = model.track
@@ -249,11 +260,20 @@ class VehicleKernel:
         return done, int(self._why[0]) == 0
 
     def body_offsets(self, y, s_guess, iterations=4):
-        """(4, 7) rows s, y, z, yaw of the bodies relative to the track (vkernel.c vk_body_offsets)."""
-        s = np.array(s_guess, dtype=np.float64)
-        out = np.empty((4, 7))
-        self.lib.vk_body_offsets(self.sp, _p(y), _p(s), iterations, _p(out))
-        return out
+        """(4, 7) rows s, y, z, yaw of the bodies relative to the track (vkernel.c vk_body_offsets), a reused
+        buffer (y is copied into one: constant pointers, no per-call pointer lookups)."""
+        np.copyto(self._oy, y)
+        np.copyto(self._os, s_guess)
+        self.lib.vk_body_offsets(self.sp, self._poy, self._pos, iterations, self._poff)
+        return self.offsets
+
+    def output_extras(self, model):
+        """(3,) bogie 1 and 2 yaw relative to the carbody and the frame overlap (vkernel.c vk_output_extras: the
+        formulas of VehicleModel.bogie_yaw_rel_carbody_rad_numpy / ForceElements.overlap_m), a reused buffer."""
+        np.copyto(self._oy, model._y)
+        np.copyto(self._ofail, model.elements.fail_time_s)
+        self.lib.vk_output_extras(self.sp, model.time_s, self._poy, self._pofail, self.counted.size, *self._pextra)
+        return self.extras
 
     def cp_kinematics(self, y):
         """(n_cp, 6) control-point positions and velocities at state y (vstep.c), in self.cp_state."""
