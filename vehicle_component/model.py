@@ -656,7 +656,8 @@ class VehicleModel:
         if self.contact is None:
             return None, None
         if self._last_contact is None:
-            self._set_reference(self._s_ws)
+            if not self._ref_fresh:           # fresh: the reference of the last step is that of _s_ws already
+                self._set_reference(self._s_ws)
             if self._kernel is not None and getattr(self.contact, "_kernel", None) is not None:
                 fields, _, ds = self._kernel.kinematics(self._y, self.wheelset_height_m)
                 self._last_contact = (self.contact.evaluate(self._kinematics_cls(*fields)), self._ref_s + ds)

@@ -171,6 +171,9 @@ class VehicleKernel:
         self.setup_step_buffers()
         self.cp_state = np.zeros((model.n_cp, 6))
         self._step_context(model)
+        self._sy, self._ss, self._sfail, self._scp = np.zeros(84), np.zeros(4), np.zeros(el.n), np.zeros((model.n_cp, 3))
+        self._psy, self._pss, self._psfail, self._pscp = (_p(a) for a in (self._sy, self._ss, self._sfail, self._scp))
+        self._pt, self._pwhy, self._pcps = _p(self._t), _p(self._why), _p(self.cp_state)
 
     def _step_context(self, model):
         """The vs_ctx of vstep.c (self.vstep) with the control points; its contact and bogie-frame parts are
@@ -245,16 +248,18 @@ class VehicleKernel:
             self._step_contact(model)
         if not self.can_step:
             return 0, False
-        y = model._y.copy()
-        if not (model._s_ws.flags.c_contiguous and model._s_ws.dtype == np.float64):
-            model._s_ws = np.ascontiguousarray(model._s_ws, dtype=np.float64)
+        # the inputs are copied into buffers of constant address (a pointer lookup costs more than a copy)
+        np.copyto(self._sy, model._y)
+        np.copyto(self._ss, model._s_ws)
+        np.copyto(self._sfail, model.elements.fail_time_s)
+        np.copyto(self._scp, model._cp_force)
         self._t[0] = model.time_s
         self.bt_ovl[0] = model._bt_overlap_m
-        done = self.lib.vs_steps(self.sp, self.vstep, _p(self._t), t_end, model.internal_step_s, n, _p(y),
-                                 _p(model._s_ws), self.pref, float(model.traction_force_N),
-                                 _p(model.elements.fail_time_s), _p(model._cp_force), int(model._cp_force_active),
-                                 _p(self.cp_state), _p(self._why))
-        model._y = y
+        done = self.lib.vs_steps(self.sp, self.vstep, self._pt, t_end, model.internal_step_s, n, self._psy,
+                                 self._pss, self.pref, float(model.traction_force_N), self._psfail, self._pscp,
+                                 int(model._cp_force_active), self._pcps, self._pwhy)
+        model._y = self._sy.copy()
+        model._s_ws = self._ss.copy()
         model.time_s = float(self._t[0])
         model._bt_overlap_m = float(self.bt_ovl[0])
         return done, int(self._why[0]) == 0
