@@ -126,6 +126,7 @@ class FastReals:
         self._vr_out = None
         self._vr_inp = None
         self.on_input = None
+        self._last_read = None          # (vrs, their positions, all registered outputs) of the last read
 
     def output(self, slave, name, unit, description) -> int:
         pos = len(self.out_names)
@@ -175,13 +176,22 @@ class FastReals:
         self.out[:] = snap["out"]
 
     def positions(self, vrs):
-        """Positions of ``vrs`` in ``out`` (-1 for variables that are not registered outputs)."""
-        return self._vr_out[vrs]
+        """Positions of ``vrs`` in ``out`` (-1 for variables that are not registered outputs). A master reads
+        the same list every step: the positions of the last list are kept (comparing two lists of ints costs
+        less than indexing with one)."""
+        last = self._last_read
+        if last is not None and type(vrs) is list and last[0] == vrs:
+            return last[1]
+        pos = self._vr_out[vrs]
+        if type(vrs) is list:
+            self._last_read = (list(vrs), pos, bool((pos >= 0).all()))
+        return pos
 
     def get(self, vrs):
         """Values for ``vrs`` if all are registered outputs, else None (use the slow path)."""
-        pos = self._vr_out[vrs]
-        if (pos >= 0).all():
+        pos = self.positions(vrs)
+        last = self._last_read
+        if (last[2] if last is not None and last[1] is pos else (pos >= 0).all()):
             return self.out[pos].tolist()
         return None
 

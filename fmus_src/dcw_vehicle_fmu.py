@@ -137,6 +137,7 @@ class Vehicle(Fmi2Slave):
         self.model = None
         self._backend_note = None            # (message, status) for the first doStep
         self._stale = True
+        self._reads_memo = (None, False)
         self.time = 0.0
 
     def register_variable_string(self):
@@ -239,10 +240,17 @@ class Vehicle(Fmi2Slave):
     def get_real(self, vrs):
         if self.model is None:
             return super().get_real(vrs)
-        if self._stale and (self.io.positions(vrs) >= self.out_start).any():
+        if self._stale and self._reads_outputs(vrs):
             self._refresh_outputs()
         vals = self.io.get(vrs)
         return vals if vals is not None else super().get_real(vrs)
+
+    def _reads_outputs(self, vrs):
+        """Whether vrs holds one of the outputs() values (kept with the positions of the last list read)."""
+        pos = self.io.positions(vrs)
+        if self._reads_memo[0] is not pos:
+            self._reads_memo = (pos, bool((pos >= self.out_start).any()))
+        return self._reads_memo[1]
 
     def set_real(self, vrs, values):
         if not self.io.set(vrs, values):
