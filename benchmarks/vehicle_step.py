@@ -1,7 +1,9 @@
 """Vehicle step cost per 1e-4 s RK4 step, three paths in one run: the compiled step (vstep.c, one call per
 communication step of 4e-4 s), the same compiled kernels driven from Python stage by stage, and the numpy
-reference; ETR 500 at 300 km/h in the reference curve (R 5500 m, 95 mm), from the solved steady state and
-from the derailed start. Each includes the control-point kinematics, as Vehicle.fmu computes them per step.
+reference; ETR 500 at 300 km/h in the reference curve (R 5500 m, 95 mm), from the solved steady state, from
+the derailed start and from the reference run's state at 0.8 s (journal fracture at 0.2 s, wheelset 2 off
+the rails, the bogie-frame part contacts engaged). Each includes the control-point kinematics, as
+Vehicle.fmu computes them per step.
 
     python benchmarks/vehicle_step.py [--repeats 5] [--step-study]
 
@@ -33,7 +35,11 @@ CLOCK = time.thread_time   # CPU time of this thread: robust on the shared 2-cor
 def _paths(p, start):
     """The three ways to step the same vehicle from the same state: {name: (model, step function)}."""
     comp = VehicleModel(p, speed_m_s=300 / 3.6)
-    comp.initialize(start)
+    comp.initialize("equilibrium" if start == FRACTURE else start)
+    if start == FRACTURE:     # the reference run's journal fracture at 0.2 s, stepped to the derailed 0.8 s
+        comp.fail_element("journal.ws2.left", 0.2)
+        for _ in range(round(0.8 / COMM_S)):
+            comp.step(COMM_S)
     state = comp.save_state()
     py = VehicleModel(p, speed_m_s=300 / 3.6)
     py.initialize("nominal")
@@ -58,6 +64,7 @@ def _paths(p, start):
 
 
 COMM_S = 4e-4          # the reference scenario's communication step: 4 internal RK4 steps of 1e-4 s
+FRACTURE = "fracture"  # the state of the reference run at 0.8 s: wheelset 2 derailed, the frame parts engaged
 
 
 def compare(start, repeats, number=50):
@@ -105,17 +112,17 @@ def main(argv=None):
     if args.step_study:
         return step_study()
     load0 = os.getloadavg()[0]
-    rows = {start: compare(start, args.repeats) for start in ("equilibrium", "derailed")}
+    rows = {start: compare(start, args.repeats) for start in ("equilibrium", "derailed", FRACTURE)}
     print(f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load average "
           f"{load0:.1f} -> {os.getloadavg()[0]:.1f}; Python {platform.python_version()}, numpy {np.__version__}; "
           f"{date.today()}\n")
-    print("| path (µs per 1e-4 s RK4 step, incl. control-point kinematics) | steady curving | derailed start |")
-    print("|---|---|---|")
-    ref = rows["equilibrium"]["compiled, one call per communication step (vstep.c)"]
-    refd = rows["derailed"]["compiled, one call per communication step (vstep.c)"]
+    print("| path (µs per 1e-4 s RK4 step, incl. control-point kinematics) | steady curving | derailed start | "
+          "journal fracture, t = 0.8 s (frame parts engaged) |")
+    print("|---|---|---|---|")
+    one = "compiled, one call per communication step (vstep.c)"
     for name in rows["equilibrium"]:
-        e, d = rows["equilibrium"][name], rows["derailed"][name]
-        print(f"| {name} | {e:.1f} ({e / ref:.2g}×) | {d:.1f} ({d / refd:.2g}×) |")
+        cells = [f"{rows[s][name]:.1f} ({rows[s][name] / rows[s][one]:.2g}×)" for s in rows]
+        print(f"| {name} | " + " | ".join(cells) + " |")
     out = outputs_cost(args.repeats)
     print(f"\noutputs() ({len(VehicleModel.output_names())} values), derailed start: compiled {out['auto']:.0f} µs, "
           f"numpy {out['numpy']:.0f} µs")
