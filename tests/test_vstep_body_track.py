@@ -110,16 +110,9 @@ def test_derailed_segment_in_one_call_matches_the_numpy_backend(pair, monkeypatc
     """40 internal steps with the front frame on the left rail head: every step in the one compiled call
     (parts included), the state within 1e-9 of the numpy backend's (the two differ only by rounding: the
     parts' law and frames are the same equations in a different order)."""
+    from test_vstep import _count_calls
     m, ref = pair
-    calls = []
-    orig = vkernel.VehicleKernel.steps
-
-    def counted(self, model, t_end, n):
-        done = orig(self, model, t_end, n)
-        calls.append((done[0], n))
-        return done
-
-    monkeypatch.setattr(vkernel.VehicleKernel, "steps", counted)
+    calls = _count_calls(monkeypatch)
     _frames_on_the_rails(m)
     _frames_on_the_rails(ref)
     assert np.array_equal(m._y, ref._y)
