@@ -72,7 +72,8 @@ static int body_track_engaged(const vs_ctx *c, const double *y) {
 
 /* VehicleModel._body_track_wrench: global forces and torques (7 x 3, about the centres) of the bogie-frame
  * parts at state y, each part in the track frame at its arc length (projected twice from the mean reference
- * arc length s_ref of its bogie's wheelsets plus its x offset); max= the rail overlap into *bt_ovl */
+ * arc length s_ref of its bogie's wheelsets plus its x offset); max= the rail overlap into *bt_ovl. A part
+ * whose lowest point is above the rail-top bound bt_limit (global z) touches nothing and is skipped. */
 static void bt_wrench(const vs_ctx *c, const vk_model *m, const double *y, const double *s_ref, double *force,
                       double *torque) {
     const double *cent = c->bt_c, *rad = c->bt_rad;
@@ -87,6 +88,8 @@ static void bt_wrench(const vs_ctx *c, const vk_model *m, const double *y, const
             double arm[3], cp[3], vc[3], o[3], T[9], e[3], pos[3], vel[3], F[3], M[3], s = 0.0, ovl;
             for (int i = 0; i < 3; i++) arm[i] = R[3 * i] * cent[0] + R[3 * i + 1] * cent[1] + R[3 * i + 2] * cent[2];
             for (int i = 0; i < 3; i++) cp[i] = r[i] + arm[i];
+            if (cp[2] - *rad >= c->bt_limit) continue;    /* above every rail top (the bound of the gate): */
+                                                          /* no force, no overlap */
             vc[0] = v[0] + (wg[1] * arm[2] - wg[2] * arm[1]);
             vc[1] = v[1] + (wg[2] * arm[0] - wg[0] * arm[2]);
             vc[2] = v[2] + (wg[0] * arm[1] - wg[1] * arm[0]);
