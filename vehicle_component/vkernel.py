@@ -361,7 +361,8 @@ class VehicleKernel:
 
     def kinematics(self, y, r0h):
         """fields (11,4), T (4,3,3), arc-length change (4,), all views of reused buffers."""
-        self.lib.vk_kinematics(_p(y), _p(self.ref), r0h, _p(self.fields), _p(self.T), _p(self.ds))
+        np.copyto(self._oy, y)           # constant pointers (self.pref etc.: setup_step_buffers)
+        self.lib.vk_kinematics(self._poy, self.pref, r0h, self.pfields, self.pT, self.pds)
         return self.fields, self.T, self.ds
 
     def project(self, y, s, iterations=1):
