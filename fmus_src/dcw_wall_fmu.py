@@ -77,17 +77,23 @@ class LazyReals(FastReals):
         for g, (where, _) in enumerate(groups):
             self._group_of[where] = g
         self._stale = np.ones(len(groups), dtype=bool)
+        self._need_memo = (None, False, None)
 
     def invalidate(self):
         self._stale.fill(True)
 
     def get(self, vrs):
-        pos = self._vr_out[vrs]
-        if not (pos >= 0).all():
+        pos = self.positions(vrs)                 # kept for the list read last (FastReals)
+        if self._need_memo[0] is not pos:         # registered outputs?, the groups they fall in
+            need = np.zeros(len(self._fills), dtype=bool)
+            ok = bool((pos >= 0).all())
+            if ok:
+                need[self._group_of[pos]] = True
+            self._need_memo = (pos, ok, need)
+        _, ok, need = self._need_memo
+        if not ok:
             return None
         if self._stale.any():
-            need = np.zeros(len(self._fills), dtype=bool)
-            need[self._group_of[pos]] = True
             for g in np.flatnonzero(need & self._stale).tolist():
                 self._fills[g]()
                 self._stale[g] = False
