@@ -151,6 +151,7 @@ class Vehicle(Fmi2Slave):
         self.model = None
         self._backend_note = None            # (message, status) for the first doStep
         self._stale = True
+        self._reads_memo = (None, False)
         self.time = 0.0
 
     def register_variable_string(self):
@@ -234,9 +235,8 @@ class Vehicle(Fmi2Slave):
         self._stale = True
 
     def _refresh_outputs(self):
-        vals = list(proto_outputs(self.model).values())
-        o = self.io.out
-        o[self.out_start:self.out_start + len(vals)] = vals
+        vals = self.model.output_array()          # the values of outputs(), in out_names order
+        self.io.out[self.out_start:self.out_start + vals.size] = vals
         self._stale = False
 
     def _build_inputs(self):
@@ -257,10 +257,17 @@ class Vehicle(Fmi2Slave):
     def get_real(self, vrs):
         if self.model is None:
             return super().get_real(vrs)
-        if self._stale and (self.io.positions(vrs) >= self.out_start).any():
+        if self._stale and self._reads_outputs(vrs):
             self._refresh_outputs()
         vals = self.io.get(vrs)
         return vals if vals is not None else super().get_real(vrs)
+
+    def _reads_outputs(self, vrs):
+        """Whether vrs holds one of the outputs() values (kept with the positions of the last list read)."""
+        pos = self.io.positions(vrs)
+        if self._reads_memo[0] is not pos:
+            self._reads_memo = (pos, bool((pos >= self.out_start).any()))
+        return self._reads_memo[1]
 
     def set_real(self, vrs, values):
         if not self.io.set(vrs, values):
