@@ -135,3 +135,26 @@ def test_segfault_in_the_fast_loop_is_reported_as_in_a_step(segfault_fmu, tmp_pa
     r = cosim(env, "run", p, "--out", out, "-q")
     outputs = _assert_crash_reported(r, out)
     assert outputs and outputs[0]["t"] == 0.0
+
+
+def test_supervised_run_writes_the_breadcrumb_in_the_loop(tmp_path, plain_pair, monkeypatch):
+    """With the crash guard's breadcrumb active (the child of ``cosim run``), the fast loop calls the raw
+    fmi2DoStep of the guarded FMUs (not the guard's wrapper) with their breadcrumb indexes, leaves no call
+    marked as under way, and logs the same values bit for bit as an unsupervised run."""
+    from orchestrator.master import crash_guard
+
+    path = _pair_scenario(tmp_path, plain_pair, 0.5, 0.2)
+    s, infos = load_scenario(path)
+    plain = run(s, infos, out_dir=tmp_path / "plain")
+    crumb = memoryview(bytearray(8 * 5)).cast("d")
+    monkeypatch.setattr(crash_guard, "_crumb", crumb)
+    steppers = []
+    make = fast_loop._stepper
+    monkeypatch.setattr(fast_loop, "_stepper", lambda sim: steppers.append(make(sim)) or steppers[-1])
+    s, infos = load_scenario(path)
+    guarded = run(s, infos, out_dir=tmp_path / "guarded")
+    assert plain.ok and guarded.ok
+    assert [st[1] is not None for st in steppers] == [True, True]       # raw calls, not adapter.do_step
+    assert sorted(st[4] for st in steppers) == [0, 1]
+    assert crumb[crash_guard._SLOT_COMPONENT] == -1 and crumb[crash_guard._SLOT_STEPS] == 200
+    _same_logs(plain.log_path, guarded.log_path, PAIR_TOPICS)
