@@ -221,8 +221,9 @@ class TrackCoupling:
         """Rail heads under the wheelsets (4,2 each: left, right) and the contacts that see them there."""
         self.rail_guides = np.asarray(guides, dtype=bool).reshape(-1, 2)
         # a rail that does not guide (failed fastening in the span, rolled beyond the roll limit) has no
-        # meaningful quasi-static pose (only the solver's regularising springs hold it): it is removed from
-        # the rail-side and part contacts and the running contact follows the rail that still guides
+        # meaningful quasi-static pose (only the solver's regularising springs hold it): it is absent for the
+        # wheel-rail contact (no running, rail-side or part contact with it; WheelRailContact "Rail absent")
+        # and the pair's shift is that of the rail that still guides
         sh = np.stack([lat, ver], axis=-1).reshape(-1, 2, 2)
         sh = np.where(self.rail_guides[:, :, None], sh, sh[:, ::-1, :] * self.rail_guides[:, ::-1, None])
         self.rail_shift_m = np.where(self.rail_guides[:, :, None] | self.rail_guides[:, ::-1, None], sh, 0.0)
@@ -339,11 +340,11 @@ def _restore_structure(ts, st):
 
 def _patched_contact(inner, lateral_m, guides, idx):
     """A shallow copy of the wheel-rail contact whose rail heads are shifted laterally by lateral_m (2,)
-    (left, right); a rail that does not guide is moved 100 m away (no rail-side or part contact)."""
+    (left, right), evaluated with `guides` (2,) as its rail_present (a rail that does not guide is absent)."""
     c = copy.copy(inner)
-    far = 100.0 * SIDE
-    lo = np.where(guides, inner._rail_lo + lateral_m, far)
-    hi = np.where(guides, inner._rail_hi + lateral_m, far)
+    lo = inner._rail_lo + lateral_m
+    hi = inner._rail_hi + lateral_m
+    c.rail_present = np.asarray(guides, dtype=bool).reshape(1, 2)
     prm = inner._prm.copy()
     prm[idx] = [lo[0], lo[1], hi[0], hi[1]]
     c._rail_lo, c._rail_hi, c._prm, c._prm_ptr = lo, hi, prm, prm.ctypes.data
@@ -373,7 +374,8 @@ def _shifted_contact(coupling, kin, shift, patched):
     """The contact of each wheelset against its rails where they are: the wheelset is placed relative to
     the mean lateral and vertical displacement of its two rail heads (one call for all wheelsets); a wheelset
     low enough for the rail-side or part contacts (which see each rail's own lateral position, a
-    non-guiding rail removed) is evaluated again alone against its patched rails and replaces its share."""
+    non-guiding rail absent) is evaluated again alone against its patched rails and replaces its share; a
+    non-guiding rail is absent for the running contact of every wheelset."""
     from .contact.model import ContactResult
     inner = coupling.inner
     n = shift.shape[0]
@@ -381,7 +383,7 @@ def _shifted_contact(coupling, kin, shift, patched):
     cols = [c if c.size == n else np.full(n, c[0]) for c in cols]
     cols[0] = cols[0] - 0.5 * (shift[:, 0, 0] + shift[:, 1, 0])     # the pair's mean lateral shift
     cols[1] = cols[1] - 0.5 * (shift[:, 0, 1] + shift[:, 1, 1])     # and vertical shift
-    res = inner.evaluate(type(kin)(*cols))
+    res = inner.evaluate(type(kin)(*cols), coupling.rail_guides)
     low = coupling.near_rail_sides(cols[1], cols[2])
     if not low.any():
         return res
@@ -389,7 +391,7 @@ def _shifted_contact(coupling, kin, shift, patched):
     buf = res._buf
     deepest = float(inner._acc[2])
     for i in np.nonzero(low)[0]:
-        r = patched[i].evaluate(type(kin)(*[float(c[i]) for c in cols]))
+        r = patched[i].evaluate(type(kin)(*[float(c[i]) for c in cols]), patched[i].rail_present)
         deepest = max(deepest, float(inner._acc[2]))
         buf[join[i]] = r._buf
     inner._acc[2] = deepest

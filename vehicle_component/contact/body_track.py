@@ -133,14 +133,17 @@ def _obstacles(y, z, rad, rails, h_g):
     return p, n
 
 
-def sphere_contacts(pos_m, vel_m_s, radius_m, rails, h_g, k, c, mu, v_reg, ramp):
+def sphere_contacts(pos_m, vel_m_s, radius_m, rails, h_g, k, c, mu, v_reg, ramp, rail_present=None):
     """Eq. B1 for spheres (P,) at track-frame centres pos (P,3) moving at vel (P,3) (the centre velocity is
     the slip velocity: the parts do not spin) against [ground, left rail, right rail]; k, c, mu: (ground,
-    rail) pairs. Returns force (P,3,3), arm from the centre to the contact point (P,3,3), rail overlap (P,)."""
+    rail) pairs; rail_present: None or (P,2) bool, False where a sphere has no rail on that side (no force,
+    no overlap). Returns force (P,3,3), arm from the centre to the contact point (P,3,3), rail overlap (P,)."""
     pos = np.asarray(pos_m, dtype=float).reshape(-1, 3)
     vel = np.asarray(vel_m_s, dtype=float).reshape(-1, 3)
     rad = np.asarray(radius_m, dtype=float)
     p, n = _obstacles(pos[:, 1], pos[:, 2], rad, rails, h_g)
+    if rail_present is not None:
+        p[:, 1:] = np.where(rail_present, p[:, 1:], -np.inf)
     kind = np.array([0, 1, 1])
     vn = vel[:, None, 1] * n[:, :, 0] + vel[:, None, 2] * n[:, :, 1]
     pp = np.maximum(p, 0.0)

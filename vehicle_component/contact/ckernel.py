@@ -46,9 +46,9 @@ _LOADED: dict = {}
 
 
 def load_kernel(cache_dir=None, path=None):
-    """ctypes function `dcw_contact_eval` of the compiled kernels (cbuild.load), or of the library file `path`;
-    None when env DCW_COSIM_NO_CKERNEL asks for the numpy path. cache_dir: unused (the library is built at
-    install). cbuild.CompiledKernelsError when the library is not built."""
+    """ctypes function `dcw_contact_eval` (with `.with_rails`, see _declare) of the compiled kernels
+    (cbuild.load), or of the library file `path`; None when env DCW_COSIM_NO_CKERNEL asks for the numpy path.
+    cache_dir: unused (the library is built at install). cbuild.CompiledKernelsError when the library is not built."""
     if cbuild.numpy_requested("DCW_COSIM_NO_CKERNEL"):
         return None
     if path is None:
@@ -64,8 +64,13 @@ def load_kernel(cache_dir=None, path=None):
 
 
 def _declare(lib):
+    """`dcw_contact_eval` (both rails present), with `dcw_contact_eval_rails` (a per-wheelset rail_present
+    array as a last argument) as its attribute `with_rails`."""
+    args = [ctypes.c_int, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
+            ctypes.c_int, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p]
     f = lib.dcw_contact_eval
-    f.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
-                  ctypes.c_int, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p]
-    f.restype = ctypes.c_int
+    f.argtypes, f.restype = args, ctypes.c_int
+    g = lib.dcw_contact_eval_rails
+    g.argtypes, g.restype = args + [ctypes.c_void_p], ctypes.c_int
+    f.with_rails = g
     return f

@@ -32,8 +32,11 @@ static double smoothstep(double x, double a, double b)
 
 static double clampd(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
-int dcw_contact_eval(int n, int stride, const double *in, const double *prm, const double *tab,
-                     int n_u, int n_phi, double *out, double *acc)
+/* rail_present [n][2] (left, right rail under wheelset i; > 0.5: present) or NULL (both present). A rail
+ * that is absent (model.py, "Rail absent") gives wheel j = its side no running contact and no O1 overlap,
+ * and neither wheel nor the axle parts a rail-side contact with it. */
+int dcw_contact_eval_rails(int n, int stride, const double *in, const double *prm, const double *tab,
+                           int n_u, int n_phi, double *out, double *acc, const double *rail_present)
 {
     /* refuse non-finite inputs (returns how many); the caller raises a clear error */
     int bad = 0;
@@ -57,6 +60,7 @@ int dcw_contact_eval(int n, int stride, const double *in, const double *prm, con
         const double gx = droll * cps, gy = droll * sps, gz = dyaw + curv * vx;
         const double V = sqrt(vx * vx + prm[P_VF] * prm[P_VF]);
         const double zc = prm[P_ZREF] + z;
+        const int present[2] = {!rail_present || rail_present[2 * i] > 0.5, !rail_present || rail_present[2 * i + 1] > 0.5};
         double FT[3] = {0, 0, 0}, MT[3] = {0, 0, 0};
         for (int j = 0; j < 2; ++j) {
             const double sg_w = j == 0 ? 1.0 : -1.0;
@@ -78,7 +82,7 @@ int dcw_contact_eval(int n, int stride, const double *in, const double *prm, con
             const double v_sh = u + prm[P_SHY] * (cph - 1.0)                         /* cos, sin of ph */
                                 + prm[P_SHR] * (sg_w * sph - prm[P_SHC] * tanh(ph / prm[P_SHC]));
             const double fu = (v_sh - prm[P_U0]) / prm[P_DU];
-            const int in_band = fu >= 0.0 && fu <= (double)(n_u - 1);
+            const int in_band = present[j] && fu >= 0.0 && fu <= (double)(n_u - 1);   /* no rail: no band */
             const int in_dom = in_band && fabs(ph) <= prm[P_PHIMAX];
             const double fp = (asinh(ph / prm[P_PHIS]) - prm[P_Q0]) / prm[P_DQ];
             const double iu = clampd(floor(fu), 0.0, (double)(n_u - 2));
@@ -202,6 +206,7 @@ int dcw_contact_eval(int n, int stride, const double *in, const double *prm, con
                 const double side_w = smoothstep(depth, prm[P_D1], prm[P_D2]);
                 const double sgn_s = sps > 0.0 ? 1.0 : (sps < 0.0 ? -1.0 : 0.0);
                 for (int rr = 0; rr < 2; ++rr) {
+                    if (!present[rr]) continue;
                     const double lo = prm[P_RLO0 + rr], hi = prm[P_RHI0 + rr], mid = 0.5 * (lo + hi);
                     const int from_left = 0.5 * (w_lo + w_hi) > mid;
                     double pen = from_left ? hi - w_lo : w_hi - lo;
@@ -290,6 +295,7 @@ int dcw_contact_eval(int n, int stride, const double *in, const double *prm, con
                     if (ob == 0) {
                         p = rad - (Z + prm[P_HG]); ny = 0.0; nz = 1.0;
                     } else {
+                        if (!present[ob - 1]) continue;
                         const double lo = prm[P_RLO0 + ob - 1], hi = prm[P_RHI0 + ob - 1];
                         const double dy = Y - clampd(Y, lo, hi), dz = Z - clampd(Z, -prm[P_HG], 0.0);
                         const double d = sqrt(dy * dy + dz * dz);
@@ -324,4 +330,11 @@ int dcw_contact_eval(int n, int stride, const double *in, const double *prm, con
         for (int q = 0; q < 3; ++q) { o[F_FORCE][i * 3 + q] = FT[q]; o[F_MOMENT][i * 3 + q] = MT[q]; }
     }
     return 0;
+}
+
+/* Both rails present: the entry point of vstep.c and of WheelRailContact.evaluate without rail_present. */
+int dcw_contact_eval(int n, int stride, const double *in, const double *prm, const double *tab,
+                     int n_u, int n_phi, double *out, double *acc)
+{
+    return dcw_contact_eval_rails(n, stride, in, prm, tab, n_u, n_phi, out, acc, 0);
 }

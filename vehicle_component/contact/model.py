@@ -142,6 +142,15 @@ def _raise_non_finite(k):
                      f"(NaN or inf); the caller's state is already invalid before contact.")
 
 
+def _rail_present(rail_present, n):
+    """(n,2) float64 C-contiguous 1/0 of the rails present under n wheelsets (left, right)."""
+    a = np.asarray(rail_present)
+    if a.shape != (n, 2):
+        raise ValueError(f"WheelRailContact.evaluate: rail_present has shape {a.shape}, expected ({n}, 2) "
+                         f"(left and right rail under each of the {n} wheelsets).")
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
 def _smoothstep(x, a, b):
     t = np.clip((x - a) / (b - a), 0.0, 1.0)
     return t * t * (3.0 - 2.0 * t)
@@ -167,6 +176,13 @@ class WheelRailContact:
     SIDE_PEN_MAX_M, running-contact penetration faded out by the table → rail-side hand-over minus the
     rail-side overlap that takes it over). Penetrations that a law carries (Hertz δ, ground sinkage) are the
     law's own and not counted.
+
+    Rail absent (``evaluate(k, rail_present)``): a rail that is not there under a wheelset (released from its
+    fastenings on the track structure) is out of the wheels' and axle parts' way. Wheel j runs on rail j
+    (0 left, 1 right): without it, that wheel has no running contact (it is outside every band: no force, no
+    out-of-domain flag, no O1 overlap), and neither wheel nor any axle part has a rail-side or part contact
+    with it; what the wheel meets there (ground, or the caller's sleepers and ballast) is unchanged. With
+    ``rail_present`` None both rails are everywhere (the same operations as before, bit for bit).
     """
 
     OOD_HEIGHT_M = 0.01
@@ -287,10 +303,12 @@ class WheelRailContact:
                                  kernel_path)
 
     # ------------------------------------------------------------------ evaluation
-    def evaluate(self, k: WheelsetKinematics) -> ContactResult:
-        """Forces and diagnostics for n wheelsets (compiled kernel when available, else numpy)."""
+    def evaluate(self, k: WheelsetKinematics, rail_present=None) -> ContactResult:
+        """Forces and diagnostics for n wheelsets (compiled kernel when available, else numpy).
+        rail_present: None (both rails everywhere) or (n,2) bool, the left and right rail under each wheelset
+        (see "Rail absent" in the class docstring)."""
         if self._kernel is None:
-            return self._evaluate_numpy(k)
+            return self._evaluate_numpy(k, rail_present)
         n = np.size(k.y_m)
         try:
             self._fill(k, n)
@@ -301,8 +319,13 @@ class WheelRailContact:
         if o is None:
             buf = np.zeros(field_layout(n)[1])
             o = self._out.setdefault(n, (buf, buf.ctypes.data))
-        if self._kernel(n, self._nmax, self._in_ptr, self._prm_ptr, self._tab_ptr, self._nu, self._np, o[1],
-                        self._acc_ptr):
+        args = (n, self._nmax, self._in_ptr, self._prm_ptr, self._tab_ptr, self._nu, self._np, o[1], self._acc_ptr)
+        if rail_present is None:
+            bad = self._kernel(*args)
+        else:
+            present = _rail_present(rail_present, n)
+            bad = self._kernel.with_rails(*args, present.ctypes.data)
+        if bad:
             _raise_non_finite(k)
         return ContactResult(o[0].copy(), n)
 
@@ -388,7 +411,7 @@ class WheelRailContact:
         self._in = np.zeros((11, self._nmax))
         self._in_ptr = self._in.ctypes.data
 
-    def _evaluate_numpy(self, k: WheelsetKinematics) -> ContactResult:
+    def _evaluate_numpy(self, k: WheelsetKinematics, rail_present=None) -> ContactResult:
         """Reference implementation in array operations (also the fallback without a C compiler)."""
         p = self.params
         y, z, roll, yaw, vx, vy, vz, droll, dyaw, spin, curv = np.broadcast_arrays(*(
@@ -415,6 +438,9 @@ class WheelRailContact:
         u = (y[:, None] * sig + yaw_shift[:, None]).ravel()
         ph = (roll[:, None] * sig).ravel()
         V0, gap, band, in_dom = self._interpolate(u, ph)
+        present = None if rail_present is None else _rail_present(rail_present, n) > 0.5
+        if present is not None:                 # wheel j runs on rail j: an absent rail has no band
+            band, in_dom = band & present.ravel(), in_dom & present.ravel()
         sw = np.repeat(sig[None, :], n, axis=0).ravel()[:, None]                # (W,1) mirror sign
         zc_ = np.repeat(z, 2)[:, None]
         sg, cg = V0[:, _RC["sin_g"]], V0[:, _RC["cos_g"]]
@@ -472,13 +498,13 @@ class WheelRailContact:
         side_excess = np.zeros((n, 2))              # rail-side overlap beyond it (no force grows with it)
         if depth.max() > min(p.fall_depth_start_m, p.ground_depth_m):
             sF, sM, side_N, gF, gM, ground_N, side_pen, side_excess = self._derailed(
-                y, z, cph, sph, cps, sps, vx, vy, vz, wx, wy, wz, gx, gy, gz, depth, circ)
+                y, z, cph, sph, cps, sps, vx, vy, vz, wx, wy, wz, gx, gy, gz, depth, circ, present)
             side_F, ground_F = sF, gF
             wheel_F = wheel_F + sF + gF
             wheel_M = wheel_M + sM + gM
 
         # ---------------- axle parts (axle boxes, gearbox) against the ground and the rails (body_track.py B1)
-        part_F, part_M, part_ovl = self._axle_parts(y, z, ax, ay, az, vx, vy, vz, gx, gy, gz)
+        part_F, part_M, part_ovl = self._axle_parts(y, z, ax, ay, az, vx, vy, vz, gx, gy, gz, present)
 
         # ---------------- totals and diagnostics
         force = wheel_F.sum(1) + part_F
@@ -534,7 +560,7 @@ class WheelRailContact:
         return ContactResult(buf, n)
 
     # ------------------------------------------------------------------ helpers
-    def _axle_parts(self, y, z, ax, ay, az, vx, vy, vz, gx, gy, gz):
+    def _axle_parts(self, y, z, ax, ay, az, vx, vy, vz, gx, gy, gz, present=None):
         """Force (n,3) and moment about the centre (n,3) of the axle parts, and their rail overlap (n,)."""
         from .body_track import sphere_contacts
         p = self.params
@@ -551,7 +577,8 @@ class WheelRailContact:
                                       np.array([p.ground_stiffness_N_m, p.part_stiffness_N_m]),
                                       np.array([p.ground_damping_N_s_m, p.part_damping_N_s_m]),
                                       np.array([p.ground_friction, p.part_friction]),
-                                      p.ground_slip_regularisation_m_s, p.part_damping_ramp_m)
+                                      p.ground_slip_regularisation_m_s, p.part_damping_ramp_m,
+                                      None if present is None else np.repeat(present, 3, axis=0))
         on = (rad > 0.0)[:, None, None]
         F = F * on
         r = arm + np.stack([cx, cy, cz], axis=-1).reshape(-1, 1, 3)
@@ -593,7 +620,7 @@ class WheelRailContact:
         cy = c3(y) + fy_ax * c3(cps * cph) + t * c3(sph * cps)
         return cx, cy, np.sqrt(np.maximum(R * R - t * t, 0.0))
 
-    def _derailed(self, y, z, cph, sph, cps, sps, vx, vy, vz, wx, wy, wz, gx, gy, gz, depth, circ):
+    def _derailed(self, y, z, cph, sph, cps, sps, vx, vy, vz, wx, wy, wz, gx, gy, gz, depth, circ, present=None):
         p = self.params
         n = y.size
         c3 = lambda a: a[:, None, None]
@@ -638,6 +665,8 @@ class WheelRailContact:
             mid = 0.5 * (lo + hi)
             from_left = 0.5 * (w_lo + w_hi) > mid                        # wheel on the +y side of the rail
             pen = np.where(from_left, hi - w_lo, w_hi - lo)
+            if present is not None:                                       # an absent rail: no overlap
+                pen = np.where(present[:, r, None], pen, -np.inf)
             s_exc = np.maximum(s_exc, pen - self.SIDE_PEN_MAX_M)
             pen = np.clip(pen, 0.0, self.SIDE_PEN_MAX_M)
             s_pen = np.maximum(s_pen, pen)
