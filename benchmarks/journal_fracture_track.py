@@ -5,8 +5,9 @@ conditions and cases) with the track structure on (track.structure = 1) beside t
 
 Per case: whether and when a front-bogie wheel is first flagged derailed and which wheelsets are derailed at
 the end; bogie 1's largest outward offset; the largest radial reach of a control point (Eq. 4's measure);
-the invariants over every output step — the largest diag.max_interpenetration_m and the sum of
-diag.contact_out_of_domain — and, on the structure, fastenings failed (with their positions), the largest
+the invariants over every output step — the largest diag.max_interpenetration_m (with its track and frame
+parts) and the sum of diag.contact_out_of_domain — and, on the structure, the rails under a wheelset that no
+longer guide (summed over output steps; in brackets those still upright, |roll| <= 0.08 rad), fastenings failed (with their positions), the largest
 |rail roll| under a wheelset, sleeper strikes and the largest strike force.
 """
 from __future__ import annotations
@@ -38,7 +39,7 @@ def run_case(name, structure, duration_s=2.0, dt_s=0.002):
     m.fail_element(f"journal.ws2.{c['side']}", c["fail_time_s"])
     out = -1.0 if m.track.kappa_curve_1_m >= 0 else 1.0
     r = dict(name=name, structure=structure, first=None, reach=-np.inf, reach_cp="", b1_out=-np.inf,
-             interp=0.0, ood=0, roll=0.0, peak=0.0)
+             interp=0.0, track=0.0, frame=0.0, ood=0, roll=0.0, peak=0.0, released=0, released_upright=0)
     derailed = np.zeros(8, dtype=bool)
     t0 = time.process_time()
     while m.time_s < duration_s - 1e-9:
@@ -53,6 +54,12 @@ def run_case(name, structure, duration_s=2.0, dt_s=0.002):
             r["reach"], r["reach_cp"] = float(now[k]), m.cp_names[k]
         r["b1_out"] = max(r["b1_out"], out * o["bogie1.y_track"])
         r["interp"] = max(r["interp"], o["diag.max_interpenetration_m"])
+        r["track"] = max(r["track"], o["diag.max_overlap_track_m"])
+        r["frame"] = max(r["frame"], o["diag.max_overlap_frame_m"])
+        if structure:                      # rails under a wheelset that no longer guide (absent for the contact)
+            c = m.contact
+            r["released"] += int((~c.rail_guides).sum())
+            r["released_upright"] += int((~c.rail_guides & (np.abs(c.rail_roll_rad) <= 0.08)).sum())
         r["ood"] += int(o["diag.contact_out_of_domain"])
         r["roll"] = max([r["roll"]] + [abs(o[f"wheelset{i}.rail_roll_{s}"]) for i in range(1, 5)
                                        for s in ("left", "right")])
@@ -66,17 +73,22 @@ def run_case(name, structure, duration_s=2.0, dt_s=0.002):
 
 
 HEADER = ["case", "track", "front bogie derailed (first; wheelsets at the end)", "bogie 1 out, max [m]",
-          "largest reach [m] (point)", "max interpenetration [mm]", "out of domain", "fastenings failed",
-          "max rail roll [rad]", "sleeper strikes", "largest strike [kN]", "CPU s"]
+          "largest reach [m] (point)", "max interpenetration (track / frame) [mm]", "out of domain", "fastenings failed",
+          "max rail roll [rad]", "released rails under a wheelset (of them upright), output steps",
+          "sleeper strikes", "largest strike [kN]", "CPU s"]
 
 
 def row(r) -> str:
     der = "no" if r["first"] is None else f"{r['first']:.2f} s; ws {','.join(map(str, r['ws'])) or '-'}"
-    fails = ", ".join(f"{'LR'[rail]} {x:.1f} m ({('lat', 'uplift', 'roll')[mode - 1]})" for rail, x, mode in
-                      r["failed"][:6]) + (" …" if len(r["failed"]) > 6 else "")
+    fails = ", ".join(f"{'LR'[rail]} {x:.1f} m ({('lat', 'uplift', 'roll', 'run under')[mode - 1]})"
+                      for rail, x, mode in r["failed"][:6]) + (" …" if len(r["failed"]) > 6 else "")
+    modes = np.bincount([mode for _, _, mode in r["failed"]], minlength=5)[1:]
+    fails += " [lat/uplift/roll/run under: " + "/".join(map(str, modes)) + "]"
     cells = [r["name"], "structure" if r["structure"] else "flat ground", der, f"{r['b1_out']:.2f}",
-             f"{r['reach']:.2f} ({r['reach_cp']})", f"{1e3 * r['interp']:.1f}", str(r["ood"]),
-             f"{len(r['failed'])}" + (f": {fails}" if fails else ""), f"{r['roll']:.4f}", str(r["strikes"]),
+             f"{r['reach']:.2f} ({r['reach_cp']})",
+             f"{1e3 * r['interp']:.1f} ({1e3 * r['track']:.1f} / {1e3 * r['frame']:.1f})", str(r["ood"]),
+             f"{len(r['failed'])}" + (f": {fails}" if fails else ""), f"{r['roll']:.4f}",
+             f"{r['released']} ({r['released_upright']})" if r["structure"] else "-", str(r["strikes"]),
              f"{r['peak'] / 1e3:.0f}", f"{r['cpu']:.0f}"]
     return "| " + " | ".join(cells) + " |"
 

@@ -263,7 +263,7 @@ class Vehicle(Fmi2Slave):
     def _log_fastening_failures(self):
         failures = getattr(self.model.contact, "new_failures", None)
         if failures:
-            modes = {1: "lateral force", 2: "uplift", 3: "roll"}
+            modes = {1: "lateral force", 2: "uplift", 3: "roll", 4: "run under by a wheel"}
             for rail, x, mode in failures:
                 self.log(f"t = {self.model.time_s:.6f} s: fastening failed: {('left', 'right')[rail]} rail at "
                          f"x = {x:.2f} m ({modes.get(mode, mode)})")

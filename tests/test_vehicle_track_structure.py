@@ -202,3 +202,31 @@ def test_vehicle_fmu_runs_on_the_track_structure(builtin_fmus):
     assert r["wheel[1].sleeper_Fz"][0] > 50e3                    # the derailed wheel rests on a sleeper
     assert set(r["wheel[1].state"]) <= {-1.0, 5.0} and set(r["wheel[5].state"]) == {0.0}
     assert r["track.sleeper_impacts"][-1] >= 4
+
+
+def test_a_rail_that_comes_back_inside_a_wheelset_is_run_under():
+    """R1 (TrackCoupling._run_under): wheelsets 1 and 2 come from a released span of the left rail onto
+    an intact one. Wheelset 1 is 0.15 m below its nominal height (its wheels over the heads, treads 0.15 m
+    into them: it dropped while the rail was absent), so that rail cannot stand there: its span fails
+    (mode 4) and stays released. Wheelset 2 is at its nominal height: the rail comes back and guides."""
+    m = tangent_model()
+    m.initialize("equilibrium")
+    c = m.contact
+    kin, s = c._kinematics_now()
+    kin.z_m[0] -= 0.15
+    x = np.repeat(np.asarray(s, dtype=float), 2)
+    idx = np.tile([0, 1], 4)
+    prev = np.ones((4, 2), dtype=bool)
+    prev[:2, 0] = False                                  # the left rail did not guide under wheelsets 1, 2
+    c._set_rail_pose(np.zeros(8), np.zeros(8), np.zeros(8), prev.ravel())
+    assert c.ts.rail_pose(x, idx)[3].all()               # intact where they are now
+    pose = c._run_under(kin, c.ts.rail_pose(x, idx), x, idx)
+    guides = pose[3].reshape(4, 2)
+    assert not guides[0, 0] and guides[1, 0] and guides[:, 1].all() and guides[2:].all()
+    left = c.ts.rails[0]
+    e = int((s[0] - left.x_m[0]) // left.L_m)
+    assert left.failed[[e, e + 1]].all() and (left.failure_mode[[e, e + 1]] == 4).all()
+    assert left.failed.sum() == 2 and not c.ts.rails[1].failed.any()
+    # with the rail kept absent the sunk wheelset's left wheel has no unresisted overlap
+    c._set_rail_pose(*pose)
+    assert c._rail_contact(kin).overlap_m[0, 0] == 0.0

@@ -10,7 +10,8 @@ With the switch on, `TrackCoupling` stands in for the wheel–rail contact objec
   wheelset the forces of its two wheels on sleepers and ballast from `TrackStructure.evaluate` (C1);
 - once per internal step (`accept`) it commits the sleeper-impact memory at the accepted state and feeds
   the wheel–rail forces, through a first-order lag of `track.rail_lag_time`, to the rails, which it solves
-  every `track.rail_update_interval` (`TrackStructure.update_rails`; fastenings fail there).
+  every `track.rail_update_interval` (`TrackStructure.update_rails`; fastenings fail there, and by R1 where
+  a wheelset has run under a rail that would come back inside it: `_run_under`).
 
 The wheel–rail contact's flat ground plane is moved below the ballast bed (the formation level), where no
 wheel reaches it, so the wheels meet only sleepers and ballast; the bogie-frame parts meet a plane at the
@@ -258,7 +259,7 @@ class TrackCoupling:
         self.since_rail_update_s += h_s
         if self.since_rail_update_s >= self.option.rail_update_interval_s * (1.0 - 1e-9):
             self.since_rail_update_s = 0.0
-            self._update_rails(x, s)
+            self._update_rails(x, s, kin)
 
     def _wheel_xy(self, kin, s_m):
         """(8,) x and y of the wheel centres, wheelset-major, left first (C1 without the arms' z)."""
@@ -289,13 +290,41 @@ class TrackCoupling:
         a = min(1.0, h_s / self.option.rail_lag_time_s)
         self.lagged_load_N += a * (target - self.lagged_load_N)
 
-    def _update_rails(self, x_m, s_ws):
+    def _update_rails(self, x_m, s_ws, kin):
         before = self.ts.fastenings_failed
         self.ts.update_rails(x_m, self.load_rail, self.lagged_load_N[:, 0], self.lagged_load_N[:, 1])
+        x = np.repeat(np.asarray(s_ws, dtype=float), 2)
+        idx = np.tile([0, 1], x.size // 2)
+        pose = self._run_under(kin, self.ts.rail_pose(x, idx), x, idx)
         if self.ts.fastenings_failed != before:
             self.new_failures += self.ts.failed_fastenings()[before:]
-        x = np.repeat(np.asarray(s_ws, dtype=float), 2)
-        self._set_rail_pose(*self.ts.rail_pose(x, np.tile([0, 1], x.size // 2)))
+        self._set_rail_pose(*pose)
+
+    def _run_under(self, kin, pose, x, idx):
+        """The rail pose after R1 (run under): a rail that comes back under a wheelset (it did not guide there
+        at the last update and does now: the wheelset has run from a released span onto an intact one) and
+        would overlap one of its wheels or axle parts beyond what the contact laws resist (Eq. O1 of the
+        contact, or a part overlap), more than without it, cannot stand there: the wheelset has run under it.
+        The fastenings of that span fail (mode 4) and the rail there stays released."""
+        back = pose[3].reshape(-1, 2) & ~self.rail_guides
+        if not back.any():
+            return pose
+        saved, prev = self.inner._acc.copy(), self.rail_guides.copy()
+        try:                                   # two evaluations that are not stages of the step
+            self._set_rail_pose(*pose[:3], (pose[3].reshape(-1, 2) & prev).ravel())
+            without = self._rail_contact(kin)
+            self._set_rail_pose(*pose)
+            with_back = self._rail_contact(kin)
+        finally:
+            self.inner._acc[:] = saved
+        ovl = lambda r: np.column_stack([np.asarray(r.overlap_m), np.asarray(r.part_overlap_m)])
+        tear = back & (ovl(with_back) > ovl(without)).any(axis=1)[:, None]
+        if not tear.any():
+            return pose
+        for r in (0, 1):
+            if tear[:, r].any():
+                self.ts.rails[r].fail_span(x.reshape(-1, 2)[tear[:, r], r])
+        return self.ts.rail_pose(x, idx)
 
     def structure_now(self):
         """TrackStructureResult at the model's current state (pure)."""

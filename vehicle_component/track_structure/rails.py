@@ -102,7 +102,7 @@ class RailBeam:
         self.k_phi = p.fastening_roll_stiffness_Nm_rad
         self.w_lift = p.fastening_toe_load_N / p.fastening_kz_N_m
         self.failed = np.zeros(n, dtype=bool)
-        self.failure_mode = np.zeros(n, dtype=np.int8)     # 0 intact, 1 lateral, 2 uplift, 3 roll
+        self.failure_mode = np.zeros(n, dtype=np.int8)     # 0 intact, 1 lateral, 2 uplift, 3 roll, 4 run under
         self._bands = {}
         fns = tkernel.load() if backend != "numpy" else None
         if backend == "c" and fns is None:
@@ -343,6 +343,15 @@ class RailBeam:
     def head_from(self, v, phi, height_m=None):
         h = self.p.lateral_load_height_m if height_m is None else height_m
         return v - (h - self.h_c) * phi
+
+    def fail_span(self, x_m, mode: int = 4) -> None:
+        """Fail for good the intact fastenings of the spans at x (mode 4: a wheel or axle part occupies the
+        rail's place there, see TrackCoupling._run_under)."""
+        x = np.atleast_1d(np.asarray(x_m, float))
+        e = np.clip(((x - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)
+        for i in np.concatenate([e, e + 1]):
+            if not self.failed[i]:
+                self.failed[i], self.failure_mode[i] = True, mode
 
     def guides_at(self, x_m):
         """True where the rail still guides: both fastenings of the span at x intact."""

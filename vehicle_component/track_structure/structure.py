@@ -231,7 +231,7 @@ class TrackStructure:
         return int(sum(r.failed.sum() for r in self.rails))
 
     def failed_fastenings(self):
-        """[(rail index, x of the fastening, failure mode 1 lateral / 2 uplift / 3 roll)]."""
+        """[(rail index, x of the fastening, failure mode 1 lateral / 2 uplift / 3 roll / 4 run under)]."""
         out = []
         for r, rail in enumerate(self.rails):
             for i in np.nonzero(rail.failed)[0]:
