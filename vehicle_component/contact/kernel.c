@@ -1,5 +1,6 @@
 /* Compiled twin of WheelRailContact._evaluate_numpy (model.py): same equations, same order, one loop
- * over the wheels instead of array operations. Built on demand by ckernel.py; the numpy path is the
+ * over the wheels instead of array operations. dcw_contact_eval_rails takes the rails present under each
+ * wheelset (model.py "Rail absent"); dcw_contact_eval (vstep.c's entry) is it with both rails present. Built on demand by ckernel.py; the numpy path is the
  * reference and tests/test_contact_kernel.py checks that both agree. Layouts:
  *   in   [11][stride]  y z roll yaw vx vy vz roll_rate yaw_rate spin curvature
  *   prm  see ckernel.PARAM_NAMES, followed by the n_phi roll-grid nodes
