@@ -407,27 +407,51 @@ void vk_track_update(const vk_model *m, const double *y, double *s, double *ref)
     vk_reference(m->trk, m->gpsi, m->gx, m->gy, m->gk, m->gdk, s, NWS, ref);
 }
 
+/* the track frame of a point p: *s projected `iterations` times from its guess (Track.project, in place), then
+ * the origin (3, on the centreline at z = 0) and T (9, track -> global) there (Track.frames) */
+void vk_track_frame(const vk_model *m, const double *p, double *s, int iterations, double *origin, double *T) {
+    double c[4], cps, sps, cph, sph, phi;
+    for (int it = 0; it < iterations; it++) {
+        double cs, sn, ex, ey;
+        centreline(m->trk, m->gpsi, m->gx, m->gy, m->gk, m->gdk, *s, c);
+        cs = cos(c[2]); sn = sin(c[2]);
+        ex = p[0] - c[0]; ey = p[1] - c[1];
+        *s = *s + (ex * cs + ey * sn) / (1.0 - c[3] * (-ex * sn + ey * cs));
+    }
+    centreline(m->trk, m->gpsi, m->gx, m->gy, m->gk, m->gdk, *s, c);
+    phi = m->trk[4] * ramp(m->trk, *s);
+    cps = cos(c[2]); sps = sin(c[2]); cph = cos(phi); sph = sin(phi);
+    T[0] = cps; T[1] = -sps * cph; T[2] = sps * sph;
+    T[3] = sps; T[4] = cps * cph;  T[5] = -cps * sph;
+    T[6] = 0.0; T[7] = sph;        T[8] = cph;
+    origin[0] = c[0]; origin[1] = c[1]; origin[2] = 0.0;
+}
+
+/* k[42:84] += the accelerations of global forces and torques (7 x 3, about the centres) on the free bodies:
+ * force / m and J^-1 R^T torque (VehicleModel._body_track_add_derivative) */
+void vk_add_wrench_rates(const vk_model *m, const double *y, const double *force, const double *torque,
+                         double *k) {
+    for (int b = 0; b < NB; b++) {
+        double R[9], tb[3];
+        if (m->fixed[b]) continue;
+        rotation(y + 21 + 3 * b, R);
+        mtv(R, torque + 3 * b, tb);
+        for (int a = 0; a < 3; a++) {
+            k[42 + 3 * b + a] += force[3 * b + a] * (1.0 / m->mass[b]);
+            k[63 + 3 * b + a] += tb[a] * (1.0 / m->J[3 * b + a]);
+        }
+    }
+}
+
 /* track-relative offsets of the 7 bodies (VehicleModel.body_track_offsets): arc length s (in place, projected
  * `iterations` times from the guess), lateral y and vertical z in the track frame, yaw relative to it;
  * out (4 x 7) rows s, y, z, yaw */
 void vk_body_offsets(const vk_model *m, const double *y, double *s, int iterations, double *out) {
     for (int b = 0; b < NB; b++) {
         const double *r = y + 3 * b;
-        double c[4], R[9], T[9], e[3], pos[3], M[9], a[3], cps, sps, cph, sph, phi;
-        for (int it = 0; it < iterations; it++) {
-            double cs, sn, ex, ey;
-            centreline(m->trk, m->gpsi, m->gx, m->gy, m->gk, m->gdk, s[b], c);
-            cs = cos(c[2]); sn = sin(c[2]);
-            ex = r[0] - c[0]; ey = r[1] - c[1];
-            s[b] = s[b] + (ex * cs + ey * sn) / (1.0 - c[3] * (-ex * sn + ey * cs));
-        }
-        centreline(m->trk, m->gpsi, m->gx, m->gy, m->gk, m->gdk, s[b], c);
-        phi = m->trk[4] * ramp(m->trk, s[b]);
-        cps = cos(c[2]); sps = sin(c[2]); cph = cos(phi); sph = sin(phi);
-        T[0] = cps; T[1] = -sps * cph; T[2] = sps * sph;
-        T[3] = sps; T[4] = cps * cph;  T[5] = -cps * sph;
-        T[6] = 0.0; T[7] = sph;        T[8] = cph;
-        e[0] = r[0] - c[0]; e[1] = r[1] - c[1]; e[2] = r[2];
+        double o[3], R[9], T[9], e[3], pos[3], M[9], a[3];
+        vk_track_frame(m, r, s + b, iterations, o, T);
+        e[0] = r[0] - o[0]; e[1] = r[1] - o[1]; e[2] = r[2];
         mtv(T, e, pos);
         rotation(y + 21 + 3 * b, R);
         for (int i = 0; i < 3; i++)
@@ -439,4 +463,42 @@ void vk_body_offsets(const vk_model *m, const double *y, double *s, int iteratio
         out[2 * NB + b] = pos[2];
         out[3 * NB + b] = a[0];
     }
+}
+
+/* outputs of VehicleModel.output_array that need the bodies' rotations: out[0..1] the yaw of bogies 1 and 2
+ * relative to the carbody (bogie_yaw_rel_carbody_rad: the first Tait-Bryan angle of R_0^T R_b), out[2] the
+ * largest overlap of rigid parts beyond the laws' own travel (ForceElements.overlap_m) over the nc counted
+ * elements cnt not failed at t: |d_a| - clearance of a stop (stop[3e + a]), s d_a - gap of a face
+ * (unilateral elements), less allow[e]; 0 when none overlaps */
+void vk_output_extras(const vk_model *m, double t, const double *y, const double *fail, int nc, const int *cnt,
+                      const double *allow, const int *stop, double *out) {
+    double R[NB][9], best = 0.0;
+    const double *r = y;
+    for (int b = 0; b < NB; b++) rotation(y + 21 + 3 * b, R[b]);
+    for (int q = 0; q < 2; q++) {
+        const double *A = R[0], *B = R[q + 1];
+        double m01 = A[0] * B[1] + A[3] * B[4] + A[6] * B[7], m11 = A[1] * B[1] + A[4] * B[4] + A[7] * B[7];
+        out[q] = atan2(-m01, m11);
+    }
+    for (int k = 0; k < nc; k++) {
+        int e = cnt[k], i = m->bi[e], j = m->bj[e];
+        double rsi[3], rsj[3], u[3], d[3], pen = -INFINITY;
+        if (!(t < fail[e])) continue;
+        mv(R[i], m->si + 3 * e, rsi);
+        mv(R[j], m->sj + 3 * e, rsj);
+        for (int a = 0; a < 3; a++) u[a] = ((r[3 * j + a] + rsj[a]) - r[3 * i + a]) - rsi[a];
+        mtv(R[i], u, d);
+        for (int a = 0; a < 3; a++) d[a] -= m->d0[3 * e + a];
+        if (m->uni[e]) {
+            for (int f = 0; f < 6; f++) {
+                double g = ((f & 1) ? -1.0 : 1.0) * d[f >> 1] - m->unip[11 * e + f];
+                if (g > pen) pen = g;
+            }
+        } else {
+            for (int a = 0; a < 3; a++)
+                if (stop[3 * e + a] && fabs(d[a]) - m->gap[3 * e + a] > pen) pen = fabs(d[a]) - m->gap[3 * e + a];
+        }
+        if (pen - allow[e] > best) best = pen - allow[e];
+    }
+    out[2] = best;
 }

@@ -29,11 +29,17 @@ GUID, model name, file, sha256 of the FMU file), ``run`` (algorithm, step, start
 Chunks are zstd (or lz4) compressed; the writer closes the current chunk and flushes the file at least every
 ``flush_interval`` seconds of wall time, so a killed run leaves a file whose messages up to the last flush
 can be read (``orchestrator.log.reader`` tolerates the missing end; so does ``mcap``'s StreamReader up to the cut).
-By default (``logging.writer: thread``) the master's thread renders each message's JSON and a background
-thread adds the records, compresses the chunks (zstd releases the GIL) and writes the file (``ThreadSink``);
-``inline`` does all of it in the master's thread (``McapSink``); with ``process`` a child process renders and
-writes (``ProcessSink``): the master only packs each step's float64 arrays into one buffer and pipes it; if
-the master dies, the writer finishes the file with what it received.
+Signal messages are not rendered one by one: each step's values are copied into a ``SignalBuffer``
+(float64 rows; with every topic small and logged every step, one ``row_recorder`` call a step), and a batch
+of at most ``BATCH_SECONDS`` of wall time (or a full buffer) is turned into message records at once
+(``build_records``, orchestrator/log/signal_batch.py: the same JSON bytes as ``SignalMessage.render``) and
+written with their message indexes by ``McapFile`` (orchestrator/log/mcap_file.py); any other record writes
+the batch first, so the file keeps the order the records were given in.
+By default (``logging.writer: thread``) the master's thread only fills the buffer, and a background thread
+builds the batches' records, compresses the chunks (zstd releases the GIL) and writes the file
+(``ThreadSink``); ``inline`` does all of it in the master's thread (``McapSink``); with ``process`` a child
+process renders and writes (``ProcessSink``): the master only packs each step's float64 arrays into one
+buffer and pipes it; if the master dies, the writer finishes the file with what it received.
 
 JSON was measured against protobuf in benchmarks/master_overhead.py (docs/performance.md).
 """
@@ -51,6 +57,9 @@ import numpy as np
 
 from ..errors import CosimError
 from ..master.observers import Observer
+from .mcap_file import McapFile
+from .signal_batch import BatchTopic, build_records
+from .signal_buffer import SignalBuffer
 from .signal_json import SignalMessage, record_json
 from .string_topics import StringTopics
 
@@ -102,23 +111,26 @@ def versions() -> dict[str, str]:
 
 
 class McapSink:
-    """Writes the records of one log (in this process). Topics are registered first; signal messages are
-    rendered from float64 arrays by the topic's ``SignalMessage`` (orchestrator/log/signal_json.py)."""
+    """Writes the records of one log (in this process). Topics are registered first. Signal messages are
+    held in a ``SignalBuffer`` (float64 rows) and written as one batch of records (orchestrator/log/
+    signal_batch.py) when a topic's buffer is full, ``BATCH_SECONDS`` of wall time passed at the end of a
+    step, or before any other record (so the file keeps the order the records were given in)."""
+
+    BATCH_SECONDS = 0.1           # keeps flush_interval's promise for slow runs (a killed run loses ~0.1 s more)
 
     def __init__(self, path, compression="zstd", chunk_size=1 << 20, flush_interval_s=1.0):
-        from mcap.writer import CompressionType, Writer
-
-        comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")
-        self._writer = Writer(self._file, chunk_size=chunk_size, compression=comp)
+        self._writer = McapFile(self._file, chunk_size=chunk_size, compression=compression)
         self._writer.start(profile="", library=f"dcw-cosim {TOOL_VERSION}")
         self.flush_interval_s = flush_interval_s
         self._last_flush = time.monotonic()
         self._cids: list[int] = []
         self._messages: list[SignalMessage | None] = []
-        self._seq = 0
+        self._batch_topics: list[BatchTopic | None] = []
+        self._pending = SignalBuffer([])
+        self._pending_since = time.monotonic()
 
     def header(self, metadata: dict, attachments: list, topics: list) -> None:
         """metadata {name: {k: v}}, attachments [(name, media_type, t, data)], topics [(topic, schema_name,
@@ -131,13 +143,26 @@ class McapSink:
         for topic, schema_name, schema, names in topics:
             sid = w.register_schema(name=schema_name, encoding="jsonschema", data=schema)
             self._cids.append(w.register_channel(topic=topic, message_encoding="json", schema_id=sid))
-            self._messages.append(SignalMessage(names) if names is not None else None)
+            message = SignalMessage(names) if names is not None else None
+            self._messages.append(message)
+            self._batch_topics.append(None if message is None else BatchTopic(self._cids[-1], message.keys))
+        self._pending = SignalBuffer([None if names is None else len(names) for *_, names in topics])
 
     def _write(self, tid: int, t: float, data: bytes) -> None:
         ns = _ns(t)
-        self._writer.add_message(channel_id=self._cids[tid], log_time=ns, data=data, publish_time=ns,
-                                 sequence=self._seq)
-        self._seq += 1
+        self._writer.add_message(self._cids[tid], ns, data, ns)
+        self._maybe_flush()
+
+    def _write_batch(self, batch: list) -> None:
+        """The records of a ``SignalBuffer.take()``."""
+        w = self._writer
+        blob, channels, times_ns, lengths = build_records([self._batch_topics[b[0]] for b in batch],
+                                                          [b[1:] for b in batch], w.sequence)
+        w.sequence += len(lengths)
+        w.add_records(blob, channels, times_ns, lengths)
+        self._maybe_flush()
+
+    def _maybe_flush(self) -> None:
         if time.monotonic() - self._last_flush >= self.flush_interval_s:
             self._flush_file()
 
@@ -146,34 +171,56 @@ class McapSink:
         self._last_flush = time.monotonic()
 
     _add = _write            # ThreadSink hands the record to its thread instead
+    _add_batch = _write_batch
+
+    def _write_pending(self) -> None:
+        if not self._pending.empty:
+            self._add_batch(self._pending.take())
+        self._pending_since = time.monotonic()
 
     def signal(self, tid: int, t: float, values) -> None:
-        self._add(tid, t, self._messages[tid].render(t, values))
+        if self._pending.at_capacity(tid):       # (a step with more messages than usual on this topic)
+            self._write_pending()
+        self._pending.put(tid, t, values)
+
+    def row_recorder(self, tids: list[int], sources: list[np.ndarray]):
+        """Row topics (``SignalBuffer.set_rows``) and the function that records one message on each (it
+        returns True when ``write_pending`` should be called)."""
+        self._pending.set_rows(tids, sources)
+        return self._pending.row_recorder(self.BATCH_SECONDS)
+
+    def write_pending(self) -> None:
+        """Write (hand over) the signal messages held so far."""
+        self._write_pending()
 
     def json(self, tid: int, t: float, obj: dict) -> None:
+        self._write_pending()
         self._add(tid, t, record_json({"t": t, **obj}))
 
     def end_of_step(self) -> None:
-        """The records of one communication step are complete (ThreadSink hands them over as one batch)."""
+        """The records of one communication step are complete: the batch is written when a topic is full or
+        the batch is old enough."""
+        if self._pending.full or time.monotonic() - self._pending_since >= self.BATCH_SECONDS:
+            self._write_pending()
 
     def flush(self, wait: bool = False) -> None:
+        self._write_pending()
         self._flush_file()
 
     def finish(self) -> None:
+        self._write_pending()
         self._writer.finish()
         self._file.close()
 
 
 class ThreadSink(McapSink):
-    """McapSink whose writing (mcap records, zstd chunk compression, file I/O) runs in a background thread;
-    the caller renders the JSON (that snapshot is what the thread writes, in the order given) and hands the
-    records over in batches of whole steps of at least ``BATCH_BYTES`` or ``BATCH_SECONDS`` of wall time
-    (few wake-ups of the thread and GIL hand-overs); events, errors and flushes at once. zstd compression releases the GIL, so it runs on another
-    core when one is free; when more than ``QUEUE_BATCHES`` batches wait, the caller waits for the thread.
-    A killed run loses the batches not yet written besides what a flush had not reached yet."""
+    """McapSink whose writing (building the batches' records, zstd chunk compression, file I/O) runs in a
+    background thread. The caller's thread only copies each message's values into the ``SignalBuffer``; each
+    full or ``BATCH_SECONDS`` old batch (a snapshot: new arrays), each event, error and flush is handed to the
+    thread at once, in the order given. zstd compression releases the GIL, so it runs on another core when
+    one is free; when more than ``QUEUE_BATCHES`` batches wait, the caller waits for the thread. A killed run
+    loses the batches not yet written besides what a flush had not reached yet."""
 
-    BATCH_BYTES = 1 << 18
-    BATCH_SECONDS = 0.1           # keeps flush_interval's promise for slow runs (a killed run loses ~0.1 s more)
     QUEUE_BATCHES = 16
 
     def __init__(self, path, compression="zstd", chunk_size=1 << 20, flush_interval_s=1.0):
@@ -184,9 +231,6 @@ class ThreadSink(McapSink):
         self._thread = None
         self._error: BaseException | None = None
         self._reported = False
-        self._batch: list = []
-        self._batch_bytes = 0
-        self._handed_over = time.monotonic()
         self.thread_cpu_s = 0.0            # CPU time of the writer thread (benchmarks/master_overhead.py)
 
     def header(self, metadata, attachments, topics):
@@ -202,14 +246,15 @@ class ThreadSink(McapSink):
         q = self._queue
         cpu0 = time.thread_time()
         try:
-            while (batch := q.get()) is not _FINISH_ITEM:
-                for item in batch:
-                    if item is _FLUSH_ITEM:
-                        self._flush_file()
-                    elif isinstance(item, threading.Event):
-                        item.set()
-                    else:
-                        self._write(*item)
+            while (item := q.get()) is not _FINISH_ITEM:
+                if item is _FLUSH_ITEM:
+                    self._flush_file()
+                elif isinstance(item, threading.Event):
+                    item.set()
+                elif isinstance(item, list):
+                    self._write_batch(item)
+                else:
+                    self._write(*item)
         except BaseException as exc:        # reported to the master at its next record (or at finish)
             self._error = exc
             while q.get() is not _FINISH_ITEM:
@@ -217,15 +262,7 @@ class ThreadSink(McapSink):
         finally:
             self.thread_cpu_s = time.thread_time() - cpu0
 
-    def end_of_step(self) -> None:
-        if self._batch_bytes >= self.BATCH_BYTES or time.monotonic() - self._handed_over >= self.BATCH_SECONDS:
-            self._hand_over()
-
-    def _hand_over(self) -> None:
-        batch, self._batch, self._batch_bytes = self._batch, [], 0
-        self._handed_over = time.monotonic()
-        if not batch:
-            return
+    def _hand_over(self, item) -> None:
         if self._error is not None:        # raised once (the run stops with it); later records are dropped
             if not self._reported:
                 self._reported = True
@@ -235,41 +272,38 @@ class ThreadSink(McapSink):
         if q.qsize() > self.QUEUE_BATCHES:
             while q.qsize() > self.QUEUE_BATCHES // 2 and self._error is None and self._thread.is_alive():
                 time.sleep(0.0005)
-        q.put(batch)
+        q.put(item)
 
     def _add(self, tid, t, data):
-        self._batch.append((tid, t, data))
-        self._batch_bytes += len(data)
+        self._hand_over((tid, t, data))
 
-    def json(self, tid, t, obj):           # events, FMU log, errors: handed over at once
-        super().json(tid, t, obj)
-        self._hand_over()
+    _add_batch = _hand_over
 
     def flush(self, wait: bool = False):
         """Hand everything over and flush the file; ``wait``: return once it is in the file (the first
         step of a run, so that a crash of the master soon after leaves a log with its header)."""
         import threading
 
-        self._batch.append(_FLUSH_ITEM)
-        done = threading.Event() if wait else None
-        if done is not None:
-            self._batch.append(done)
-        self._hand_over()
-        if done is not None and self._thread is not None:
+        self._write_pending()
+        self._hand_over(_FLUSH_ITEM)
+        if wait and self._thread is not None:
+            done = threading.Event()
+            self._hand_over(done)
             while not done.wait(0.05) and self._error is None and self._thread.is_alive():
                 pass
 
     def finish(self):
         if self._thread is not None:
             try:
-                self._hand_over()
+                self._write_pending()
             except CosimError:
                 pass                      # raised again below
             self._queue.put(_FINISH_ITEM)
             self._thread.join()
             self._thread = None
         if self._error is None:
-            super().finish()
+            self._writer.finish()
+            self._file.close()
             return
         try:
             self._file.close()
@@ -298,14 +332,15 @@ def _writer_process(conn, args):
                 buf = conn.recv_bytes()
             except EOFError:          # the parent died: keep what we have, finish the file
                 break
-            if not _write_batch(sink, buf):
+            if not _write_piped(sink, buf):
                 break
+            sink.end_of_step()
     finally:
         sink.finish()
         conn.close()
 
 
-def _write_batch(sink, buf: bytes) -> bool:
+def _write_piped(sink, buf: bytes) -> bool:
     """The records of one batch into ``sink`` in their order; False at the finish record."""
     off, end, head = 0, len(buf), _HEAD.size
     while off < end:
@@ -410,6 +445,9 @@ class McapLogger(Observer):
         self._sink = None
         self._tid: dict[str, int] = {}
         self._signal_topics: list = []
+        self._batched = writer != "process"      # the process writer gets every step's arrays piped at once
+        self._record = None                       # every signal topic a row topic: SignalBuffer.row_recorder
+        self._row_values = 0
         self._strings = StringTopics(())
         self._count = 0
         self._step_tid = None
@@ -443,8 +481,42 @@ class McapLogger(Observer):
     def output_periods(self, ex, sim) -> dict[str, int]:
         return {n: self.period_of(sim.name, n) for n in sim.real_names}
 
+    def _row_sources(self) -> list | None:
+        """The arrays of every signal topic's values when all of them can be row topics (each logged at every
+        logged step, all its FMU's outputs or inputs, few values): a simulator's ``real_values`` and
+        ``input_values`` are the same arrays for the whole run (orchestrator/master/simulator.py)."""
+        from .signal_buffer import SMALL
+
+        sources = []
+        for tid, sim, kind, period, pos in self._signal_topics:
+            if period != self.decimation or pos is not None or not self._batched:
+                return None
+            if kind == "outputs" and not sim._only_real:
+                return None
+            values = sim.real_values if kind == "outputs" else sim.input_values
+            if values.size > SMALL or values.dtype != np.float64 or not values.flags.c_contiguous:
+                return None
+            sources.append(values)
+        return sources
+
+    def _step_rows(self, ex, t):
+        """``step_complete`` when every signal topic is a row topic: one call records the step."""
+        if ex.steps % self.decimation == 0:
+            if self._record(t):
+                self._sink.write_pending()
+            self.values_written += self._row_values
+            if self._strings.sims:
+                self._strings.write(self._sink, t)
+
     def _write_signals(self, t: float, k: int | None = None):
         sink = self._sink
+        if self._record is not None:
+            if self._record(t):
+                sink.write_pending()
+            self.values_written += self._row_values
+            if self._strings.sims:
+                self._strings.write(sink, t)
+            return
         for tid, sim, kind, period, pos in self._signal_topics:
             if k is not None and k % period:
                 continue
@@ -545,6 +617,12 @@ class McapLogger(Observer):
         except OSError as exc:            # e.g. disk full or no permission: a clear error, not a traceback
             self._sink = None
             raise CosimError(f"writing the MCAP log {self.path} failed: {exc}") from exc
+        sources = None if self._step_tid is not None else self._row_sources()
+        self._record = None
+        if sources is not None:
+            self._record = self._sink.row_recorder([tid for tid, *_ in self._signal_topics], sources)
+            self._row_values = sum(a.size for a in sources)
+            self.step_complete = self._step_rows
         for sim in ex.simulators:
             self._json(f"/{sim.name}/parameters", t, param_values[sim.name])
         self._write_signals(t)
