@@ -279,7 +279,7 @@ class Vehicle(Fmi2Slave):
             self.log(self._backend_note[0], status=self._backend_note[1])
             self._backend_note = None
         self.model.set_cp_forces_N(self.io.inp.reshape(N_CP, 3))
-        self.model.step(step_size)
+        self.model.step(step_size, t_start_s=current_time)
         self._log_fastening_failures()
         self._refresh()
         return True

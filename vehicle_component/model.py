@@ -468,18 +468,23 @@ class VehicleModel:
         self._cp_y = self._y if cp_ok else None
         return done
 
-    def step(self, dt_s: float) -> None:
-        """Advance by dt_s with fixed internal RK4 steps (the last one shortened to land on t + dt_s)."""
+    def step(self, dt_s: float, t_start_s: float | None = None) -> None:
+        """Advance by dt_s with internal RK4 steps of exactly internal_step_s (the last one shortened to land
+        on t + dt_s only when the rest is shorter by more than round-off), so that a step of k·h gives the
+        k steps of h bit for bit. ``t_start_s``: the master's communication time; adopted as the model's time
+        when it differs from it by round-off only (the model's own sum of step sizes drifts by ulps)."""
         if not self.initialized:
             raise RuntimeError("VehicleModel.step: call initialize() first")
         if not (dt_s >= 0 and math.isfinite(dt_s)):
             raise ValueError(f"VehicleModel.step: dt_s = {dt_s} must be a finite number >= 0")
+        if t_start_s is not None and abs(t_start_s - self.time_s) <= 1e-9 * max(1.0, abs(self.time_s)):
+            self.time_s = float(t_start_s)
         t_end = self.time_s + dt_s
         self._contact_diag_reset()
         h0 = self.internal_step_s
         n = max(1, int(math.ceil(dt_s / h0 - 1e-9))) if dt_s > 0 else 0
         for i in range(self._compiled_steps(t_end, n) if n else 0, n):
-            h = min(h0, t_end - self.time_s) if i == n - 1 else h0
+            h = t_end - self.time_s if i == n - 1 and t_end - self.time_s < h0 * (1.0 - 1e-9) else h0
             if h <= 0:
                 break
             self._rk4(h)
@@ -670,19 +675,25 @@ class VehicleModel:
             self._last_contact = (copy.deepcopy(res), s)
         return self._last_contact
 
+    def _body_s_guess(self) -> np.ndarray:
+        """Start of the bodies' projections onto the track: the wheelsets' mean arc length (part of the
+        state) moved by each body's nominal offset from them, so the outputs depend on the state alone
+        (not on the clock or on when they were last read)."""
+        x_nom = self.topo.nominal_m[:, 0]
+        return float(np.mean(self._s_ws - x_nom[WS])) + x_nom
+
     def body_track_offsets(self):
         """Per body (7,) arc length s, lateral y and vertical z in the track frame, yaw relative to it
         (compiled: vkernel.c vk_body_offsets, the same formulas)."""
         if self._kernel is not None:
-            guess = self.start_s_m + self.topo.nominal_m[:, 0] + self.time_s * self.speed_m_s
-            return tuple(self._kernel.body_offsets(self._y, guess).copy())
+            return tuple(self._kernel.body_offsets(self._y, self._body_s_guess()).copy())
         return self.body_track_offsets_numpy()
 
     def body_track_offsets_numpy(self):
         """The numpy reference of `body_track_offsets`."""
         r, ang, v, w = self._views(self._y)
         R = rotation_matrices(ang)
-        s = self.track.project(r, self.start_s_m + self.topo.nominal_m[:, 0] + self.time_s * self.speed_m_s,
+        s = self.track.project(r, self._body_s_guess(),
                                iterations=4)
         origin, T = self.track.frames(s)
         pos = np.einsum("nji,nj->ni", T, r - origin)
@@ -718,8 +729,7 @@ class VehicleModel:
         per_body = out[1:1 + n_body].reshape(NB, len(self.BODY_OUTPUTS))
         per_body[:, :12] = y.reshape(4, NB, 3).transpose(1, 0, 2).reshape(NB, 12)
         if kern is not None:
-            guess = self.start_s_m + self.topo.nominal_m[:, 0] + self.time_s * self.speed_m_s
-            per_body[:, 12:] = kern.body_offsets(y, guess).T
+            per_body[:, 12:] = kern.body_offsets(y, self._body_s_guess()).T
         else:
             per_body[:, 12:] = np.transpose(self.body_track_offsets_numpy())
         res, _ = self.contact_result()

@@ -166,7 +166,8 @@ static int rk4(const vk_model *m, const vs_ctx *c, double t, double h, const dou
     return 0;
 }
 
-/* n internal steps of h0 from time *t (the last one shortened to end at t_end, as VehicleModel.step), state y
+/* n internal steps of h0 from time *t (the last one shortened to end at t_end only when the rest is shorter
+ * than h0 by more than round-off, as VehicleModel.step), state y
  * (84), wheelset arc lengths s (4) and the track reference ref of s (4 x 9), all advanced in place; cp_out
  * (ncp x 6) receives the control-point kinematics when every step was done. Returns the number of steps
  * done; *why: 0 all done, 2 non-finite contact input (the step in question left to the caller, with the
@@ -179,7 +180,7 @@ int vs_steps(const vk_model *m, const vs_ctx *c, double *t, double t_end, double
     for (int i = 0; i < n; i++) {
         double h = h0, acc0 = c->acc ? c->acc[0] : 0.0, acc1 = c->acc ? c->acc[1] : 0.0;
         double ovl0 = c->bt ? *c->bt_ovl : 0.0;
-        if (i == n - 1 && t_end - *t < h0) h = t_end - *t;
+        if (i == n - 1 && t_end - *t < h0 * (1.0 - 1e-9)) h = t_end - *t;   /* shorter by more than round-off */
         if (h <= 0) break;
         *why = rk4(m, c, *t, h, y, s, ref, traction, fail, cpF, cp_active, yn);
         if (*why) {
