@@ -4,8 +4,9 @@ factor, a per-phase breakdown of the stepping, and the ratio to a floor harness 
     python benchmarks/reference_run.py [--repeats 3] [--stop-time 6.0] [--variants fixed,adaptive]
                                        [--floor-steps 300] [--json FILE]
 
-Variants, interleaved in each repeat: ``fixed`` (the scenario as it is) and ``adaptive`` (the same with
-``master.adaptive`` on Wall.fmu's ``min_gap`` / ``max_closing_speed``, max_step 2 ms: docs/scenario.md).
+Variants, interleaved in each repeat: ``adaptive`` (the scenario as it is: ``master.adaptive`` on Wall.fmu's
+``min_gap`` / ``max_closing_speed``, max_step 2 ms: docs/scenario.md) and ``fixed`` (the same without it,
+every step 0.4 ms).
 Phases (perf_counter wrappers around the master's calls, one run): each FMU's fmi2DoStep, fmi2Get/Set of
 the batches (the FMUs' output/input work incl. pythonfmu's marshalling), fmi2Get/Set/FreeFMUstate, the MCAP
 logger's step hook (on the master's thread), and the rest of the stepping (the master's own code and the
@@ -106,7 +107,9 @@ class PhaseTimer:
 def one_run(variant: str, stop_s: float, out: Path) -> dict:
     s, infos = load_scenario(SCENARIO, builtin=BuiltinResolver(ROOT / "build" / "fmus"))
     s.master.stop_time_s = stop_s
-    if variant == "adaptive":
+    if variant == "fixed":
+        s.master.adaptive = None
+    elif s.master.adaptive is None:
         s.master.adaptive = ADAPTIVE
     load0 = os.getloadavg()[0]
     t0, c0 = time.perf_counter(), time.process_time()

@@ -58,6 +58,12 @@ master:
   algorithm: gauss-seidel
   order: [vehicle, wall]
   step: 4.0e-4                        # largest h within 2 % of converged (docs/validation.md, convergence study)
+  adaptive:                           # while no control point can reach the wall: up to 5 steps at once
+    gap: wall.min_gap                 # (docs/scenario.md, "Master"); the vehicle's internal RK4 grid is the
+    closing_speed: wall.max_closing_speed   # same, so its outputs are those of the fixed step bit for bit
+    max_step: 2.0e-3                  # at every point both log (tests/test_adaptive_step.py)
+    safety: 0.5
+    min_closing_speed: 1.0
   start_time: 0.0
   stop_time: 6.0
 

@@ -71,7 +71,7 @@ def test_reference_run_keeps_the_invariants_at_every_step(reference_run):
         raise RuntimeError(f"the reference run did not complete: {summary['status']}")
     t, names, values = read_signals(r.log_path, "/vehicle/outputs")
     col = {n: values[:, i] for i, n in enumerate(names)}
-    assert len(t) >= 6.0 / 4e-4
+    assert len(t) >= 6.0 / 2e-3                  # master.adaptive: steps of 0.4-2 ms, every one logged
     limit = yaw_limit_rad(load_vehicle_parameters(ROOT / "scenarios" / "vehicles" / "etr500.yaml").values)
     assert np.all(np.abs(col["bogie1.yaw_rel_carbody"]) <= limit)
     assert np.all(np.abs(col["bogie2.yaw_rel_carbody"]) <= limit)

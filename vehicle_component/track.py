@@ -164,6 +164,12 @@ class Track:
         psi = psi_i + k * d + 0.5 * dk * d * d
         return x, y, psi, k + dk * d
 
+    def heading_at_rad(self, s: float) -> float:
+        """heading_rad at one arc length s (m), in Python floats (the same formula; for per-step outputs)."""
+        i = min(max(int((s - self._s[0]) / self._ds), 0), self._s.size - 2)
+        d = s - float(self._s[i])
+        return float(self._psi[i]) + float(self._k[i]) * d + 0.5 * float(self._dk[i]) * d * d
+
     def heading_rad(self, s):
         return self.centreline(s)[2]
 

@@ -412,7 +412,8 @@ def wheel_codes(res, tr) -> np.ndarray:
 
 def vehicle_speed_m_s(model) -> float:
     """Speed of the vehicle's centre of mass along the track at the wheelsets' mean arc length (m/s)."""
-    psi = float(model.track.centreline(np.atleast_1d(np.mean(model._s_ws)))[2][0])    # heading (cant: no x part)
+    s = model._s_ws
+    psi = model.track.heading_at_rad(0.25 * (float(s[0]) + float(s[1]) + float(s[2]) + float(s[3])))  # cant: no x part
     P = model.mass_kg @ model._y[42:63].reshape(7, 3)
     return float((P[0] * math.cos(psi) + P[1] * math.sin(psi)) / model.mass_kg.sum())
 

@@ -388,8 +388,16 @@ class WallModel:
         return got
 
     def _compute_moments(self) -> dict:
-        x = self.integrator.x_ext
+        """Eqs. 11-13 at the end of the step; a wall exactly at rest has the moments of x = 0, computed once."""
+        if self.integrator.at_rest():
+            if getattr(self, "_moments_at_rest", None) is None:
+                self._moments_at_rest = self._moments_of(self.integrator.x_ext)
+            return self._moments_at_rest
+        return self._moments_of(self.integrator.x_ext)
+
+    def _moments_of(self, x) -> dict:
         base = self.moments.base_moment(x)
+        base.setflags(write=False)
         return {"base": base, "M_tot": self.moments.total_moment(x), "M_star": float(np.max(np.abs(base)))}
 
     def _compute_geometry(self) -> dict:
