@@ -120,3 +120,36 @@ def test_a_fixed_step_fmu_keeps_the_step_fixed(tmp_path, fmus):
     assert info["adaptive"] is False and "canHandleVariableCommunicationStepSize=false" in info["reason"]
     log = read_log(res.log_path)
     assert any(m.get("kind") == "adaptive_step" and m["adaptive"] is False for _, m in log.messages["/events"])
+
+
+def test_reference_run_vehicle_is_bit_identical_with_the_adaptive_step(tmp_path, builtin_fmus):
+    """scenarios/reference.yaml to 0.36 s (the journal fracture at 0.2 s inside), with its master.adaptive and
+    without: the vehicle integrates on the same internal RK4 grid whatever the communication step, so each of
+    its outputs is bit for bit the fixed-step value at every point both runs log (docs/model.md, "Time
+    integration"); the adaptive run takes fewer, larger steps while no point can reach the wall."""
+    from orchestrator.fmi.builtin import BuiltinResolver
+    from orchestrator.log.reader import read_signals
+
+    logs, steps = {}, {}
+    for variant in ("fixed", "adaptive"):
+        s, infos = load_scenario(HERE.parent / "scenarios" / "reference.yaml",
+                                 builtin=BuiltinResolver(builtin_fmus["vehicle"].parent))
+        s.master.stop_time_s = 0.36
+        if variant == "fixed":
+            s.master.adaptive = None
+        r = run(s, infos, out_dir=tmp_path / variant)
+        assert r.ok, r.error
+        logs[variant], steps[variant] = r.log_path, r.steps
+    assert steps["fixed"] == 900 and steps["adaptive"] < steps["fixed"] / 3, steps
+    ta, names, va = read_signals(logs["fixed"], "/vehicle/outputs")
+    tb, names_b, vb = read_signals(logs["adaptive"], "/vehicle/outputs")
+    assert names == names_b
+    ka, kb = np.round(ta / 4e-4).astype(int), np.round(tb / 4e-4).astype(int)
+    common, ia, ib = np.intersect1d(ka, kb, return_indices=True)
+    assert common.size == tb.size and 0.2 / 4e-4 in common              # every adaptive point, the event's too
+    keep = [j for j, n in enumerate(names) if n != "time"]               # the FMU's clock: t + h, to rounding
+    x, y = va[ia][:, keep], vb[ib][:, keep]
+    same = (x == y) | (np.isnan(x) & np.isnan(y))
+    bad = np.argwhere(~same)
+    assert bad.size == 0, [(float(ta[ia][i]), names[keep[j]], x[i, j], y[i, j]) for i, j in bad[:5]]
+    assert np.ptp(x[:, keep.index(names.index("bogie1.y"))]) > 0           # the state moves: not a trivial match
