@@ -279,7 +279,7 @@ class Vehicle(Fmi2Slave):
             self.log(self._backend_note[0], status=self._backend_note[1])
             self._backend_note = None
         self.model.set_cp_forces_N(self.io.inp.reshape(N_CP, 3))
-        self.model.step(step_size)
+        self.model.step(step_size, t_start_s=current_time)
         self._log_fastening_failures()
         self._refresh()
         return True
@@ -287,7 +287,7 @@ class Vehicle(Fmi2Slave):
     def _log_fastening_failures(self):
         failures = getattr(self.model.contact, "new_failures", None)
         if failures:
-            modes = {1: "lateral force", 2: "uplift", 3: "roll"}
+            modes = {1: "lateral force", 2: "uplift", 3: "roll", 4: "run under by a wheel"}
             for rail, x, mode in failures:
                 self.log(f"t = {self.model.time_s:.6f} s: fastening failed: {('left', 'right')[rail]} rail at "
                          f"x = {x:.2f} m ({modes.get(mode, mode)})")

@@ -10,7 +10,8 @@ With the switch on, `TrackCoupling` stands in for the wheel–rail contact objec
   wheelset the forces of its two wheels on sleepers and ballast from `TrackStructure.evaluate` (C1);
 - once per internal step (`accept`) it commits the sleeper-impact memory at the accepted state and feeds
   the wheel–rail forces, through a first-order lag of `track.rail_lag_time`, to the rails, which it solves
-  every `track.rail_update_interval` (`TrackStructure.update_rails`; fastenings fail there).
+  every `track.rail_update_interval` (`TrackStructure.update_rails`; fastenings fail there, and by R1 where
+  a wheelset has run under a rail that would come back inside it: `_run_under`).
 
 The wheel–rail contact's flat ground plane is moved below the ballast bed (the formation level), where no
 wheel reaches it, so the wheels meet only sleepers and ballast; the bogie-frame parts meet a plane at the
@@ -221,8 +222,9 @@ class TrackCoupling:
         """Rail heads under the wheelsets (4,2 each: left, right) and the contacts that see them there."""
         self.rail_guides = np.asarray(guides, dtype=bool).reshape(-1, 2)
         # a rail that does not guide (failed fastening in the span, rolled beyond the roll limit) has no
-        # meaningful quasi-static pose (only the solver's regularising springs hold it): it is removed from
-        # the rail-side and part contacts and the running contact follows the rail that still guides
+        # meaningful quasi-static pose (only the solver's regularising springs hold it): it is absent for the
+        # wheel-rail contact (no running, rail-side or part contact with it; WheelRailContact "Rail absent")
+        # and the pair's shift is that of the rail that still guides
         sh = np.stack([lat, ver], axis=-1).reshape(-1, 2, 2)
         sh = np.where(self.rail_guides[:, :, None], sh, sh[:, ::-1, :] * self.rail_guides[:, ::-1, None])
         self.rail_shift_m = np.where(self.rail_guides[:, :, None] | self.rail_guides[:, ::-1, None], sh, 0.0)
@@ -257,7 +259,7 @@ class TrackCoupling:
         self.since_rail_update_s += h_s
         if self.since_rail_update_s >= self.option.rail_update_interval_s * (1.0 - 1e-9):
             self.since_rail_update_s = 0.0
-            self._update_rails(x, s)
+            self._update_rails(x, s, kin)
 
     def _wheel_xy(self, kin, s_m):
         """(8,) x and y of the wheel centres, wheelset-major, left first (C1 without the arms' z)."""
@@ -288,13 +290,41 @@ class TrackCoupling:
         a = min(1.0, h_s / self.option.rail_lag_time_s)
         self.lagged_load_N += a * (target - self.lagged_load_N)
 
-    def _update_rails(self, x_m, s_ws):
+    def _update_rails(self, x_m, s_ws, kin):
         before = self.ts.fastenings_failed
         self.ts.update_rails(x_m, self.load_rail, self.lagged_load_N[:, 0], self.lagged_load_N[:, 1])
+        x = np.repeat(np.asarray(s_ws, dtype=float), 2)
+        idx = np.tile([0, 1], x.size // 2)
+        pose = self._run_under(kin, self.ts.rail_pose(x, idx), x, idx)
         if self.ts.fastenings_failed != before:
             self.new_failures += self.ts.failed_fastenings()[before:]
-        x = np.repeat(np.asarray(s_ws, dtype=float), 2)
-        self._set_rail_pose(*self.ts.rail_pose(x, np.tile([0, 1], x.size // 2)))
+        self._set_rail_pose(*pose)
+
+    def _run_under(self, kin, pose, x, idx):
+        """The rail pose after R1 (run under): a rail that comes back under a wheelset (it did not guide there
+        at the last update and does now: the wheelset has run from a released span onto an intact one) and
+        would overlap one of its wheels or axle parts beyond what the contact laws resist (Eq. O1 of the
+        contact, or a part overlap), more than without it, cannot stand there: the wheelset has run under it.
+        The fastenings of that span fail (mode 4) and the rail there stays released."""
+        back = pose[3].reshape(-1, 2) & ~self.rail_guides
+        if not back.any():
+            return pose
+        saved, prev = self.inner._acc.copy(), self.rail_guides.copy()
+        try:                                   # two evaluations that are not stages of the step
+            self._set_rail_pose(*pose[:3], (pose[3].reshape(-1, 2) & prev).ravel())
+            without = self._rail_contact(kin)
+            self._set_rail_pose(*pose)
+            with_back = self._rail_contact(kin)
+        finally:
+            self.inner._acc[:] = saved
+        ovl = lambda r: np.column_stack([np.asarray(r.overlap_m), np.asarray(r.part_overlap_m)])
+        tear = back & (ovl(with_back) > ovl(without)).any(axis=1)[:, None]
+        if not tear.any():
+            return pose
+        for r in (0, 1):
+            if tear[:, r].any():
+                self.ts.rails[r].fail_span(x.reshape(-1, 2)[tear[:, r], r])
+        return self.ts.rail_pose(x, idx)
 
     def structure_now(self):
         """TrackStructureResult at the model's current state (pure)."""
@@ -339,11 +369,11 @@ def _restore_structure(ts, st):
 
 def _patched_contact(inner, lateral_m, guides, idx):
     """A shallow copy of the wheel-rail contact whose rail heads are shifted laterally by lateral_m (2,)
-    (left, right); a rail that does not guide is moved 100 m away (no rail-side or part contact)."""
+    (left, right), evaluated with `guides` (2,) as its rail_present (a rail that does not guide is absent)."""
     c = copy.copy(inner)
-    far = 100.0 * SIDE
-    lo = np.where(guides, inner._rail_lo + lateral_m, far)
-    hi = np.where(guides, inner._rail_hi + lateral_m, far)
+    lo = inner._rail_lo + lateral_m
+    hi = inner._rail_hi + lateral_m
+    c.rail_present = np.asarray(guides, dtype=bool).reshape(1, 2)
     prm = inner._prm.copy()
     prm[idx] = [lo[0], lo[1], hi[0], hi[1]]
     c._rail_lo, c._rail_hi, c._prm, c._prm_ptr = lo, hi, prm, prm.ctypes.data
@@ -373,7 +403,8 @@ def _shifted_contact(coupling, kin, shift, patched):
     """The contact of each wheelset against its rails where they are: the wheelset is placed relative to
     the mean lateral and vertical displacement of its two rail heads (one call for all wheelsets); a wheelset
     low enough for the rail-side or part contacts (which see each rail's own lateral position, a
-    non-guiding rail removed) is evaluated again alone against its patched rails and replaces its share."""
+    non-guiding rail absent) is evaluated again alone against its patched rails and replaces its share; a
+    non-guiding rail is absent for the running contact of every wheelset."""
     from .contact.model import ContactResult
     inner = coupling.inner
     n = shift.shape[0]
@@ -381,7 +412,7 @@ def _shifted_contact(coupling, kin, shift, patched):
     cols = [c if c.size == n else np.full(n, c[0]) for c in cols]
     cols[0] = cols[0] - 0.5 * (shift[:, 0, 0] + shift[:, 1, 0])     # the pair's mean lateral shift
     cols[1] = cols[1] - 0.5 * (shift[:, 0, 1] + shift[:, 1, 1])     # and vertical shift
-    res = inner.evaluate(type(kin)(*cols))
+    res = inner.evaluate(type(kin)(*cols), coupling.rail_guides)
     low = coupling.near_rail_sides(cols[1], cols[2])
     if not low.any():
         return res
@@ -389,7 +420,7 @@ def _shifted_contact(coupling, kin, shift, patched):
     buf = res._buf
     deepest = float(inner._acc[2])
     for i in np.nonzero(low)[0]:
-        r = patched[i].evaluate(type(kin)(*[float(c[i]) for c in cols]))
+        r = patched[i].evaluate(type(kin)(*[float(c[i]) for c in cols]), patched[i].rail_present)
         deepest = max(deepest, float(inner._acc[2]))
         buf[join[i]] = r._buf
     inner._acc[2] = deepest
@@ -412,7 +443,8 @@ def wheel_codes(res, tr) -> np.ndarray:
 
 def vehicle_speed_m_s(model) -> float:
     """Speed of the vehicle's centre of mass along the track at the wheelsets' mean arc length (m/s)."""
-    psi = float(model.track.centreline(np.atleast_1d(np.mean(model._s_ws)))[2][0])    # heading (cant: no x part)
+    s = model._s_ws
+    psi = model.track.heading_at_rad(0.25 * (float(s[0]) + float(s[1]) + float(s[2]) + float(s[3])))  # cant: no x part
     P = model.mass_kg @ model._y[42:63].reshape(7, 3)
     return float((P[0] * math.cos(psi) + P[1] * math.sin(psi)) / model.mass_kg.sum())
 
