@@ -71,9 +71,9 @@ def test_compiled_rail_solve_equals_numpy_through_a_failure_cascade():
         c.solve(loads)
         n.solve(loads)
         for f in ("w_m", "tw", "v_m", "tv", "phi_rad", "seat_load_N", "pad_force_N", "lateral_force_N",
-                  "roll_moment_Nm"):
+                  "roll_moment_Nm", "released_seat_N", "released_friction_N", "released_roll_moment_Nm"):
             assert _close(getattr(c, f), getattr(n, f)), f
-        for f in ("failed", "failure_mode", "lifted", "yield_sign"):
+        for f in ("failed", "failure_mode", "lifted", "yield_sign", "slip_sign"):
             assert np.array_equal(getattr(c, f), getattr(n, f)), f
         assert c.converged == n.converged
         counts.append(int(c.failed.sum()))

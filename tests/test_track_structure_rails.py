@@ -147,9 +147,113 @@ def test_failed_fastening_carries_nothing_afterwards():
     assert np.array_equal(rail.failed & failed, failed)
     for arr in (rail.seat_load_N, rail.lateral_force_N, rail.roll_moment_Nm):
         assert np.all(arr[failed] == 0.0)
-    assert rail.seat_load_N.sum() == pytest.approx(50.0e3, rel=1e-6)   # the intact ones carry it all
-    assert -rail.lateral_force_N.sum() == pytest.approx(-5.0e3, rel=1e-4)   # the regularising 1 N/m springs carry the rest
+    # the bare seats under the released rail carry what the intact fastenings do not (compression only)
+    assert np.all(rail.released_seat_N[~failed] == 0.0) and np.all(rail.released_seat_N >= 0.0)
+    assert (rail.seat_load_N.sum() + rail.released_seat_N.sum()) == pytest.approx(50.0e3, rel=1e-4)
+    assert -(rail.lateral_force_N.sum() + rail.released_friction_N.sum()) == pytest.approx(-5.0e3, rel=1e-3)
+    assert np.all(np.abs(rail.released_friction_N) <= P.fastening_seat_friction * rail.released_seat_N + 1e-6)
     lat, ver, roll, guides = ts.rail_pose([x_k, x_k + 5.0], [1, 1])
     assert not guides[0] and guides[1]
     # the left rail saw no load and nothing failed there
     assert not ts.rails[0].failed.any()
+
+
+# ------------------------------------------------------------------ a released rail on its bare seats
+def _released(params, backend="auto"):
+    rail = RailBeam(params, X_NODES, backend=backend)
+    rail.failed[:] = True
+    rail.failure_mode[:] = 1
+    return rail
+
+
+def dense_compression_only(p, x_load, V, sub=12):
+    """w at every fastening of a free rail on compression-only supports k_z (no clip, no toe load) under a
+    vertical load V: a fine-mesh dense model of its own, with its own lift-off iteration (Hetenyi's beam on a
+    tensionless discrete foundation)."""
+    h = SPACING / sub
+    n = (N_SLEEPERS - 1) * sub + 1
+    x = X_NODES[0] + h * np.arange(n)
+    K = np.zeros((2 * n, 2 * n))
+    ke = _hermite_k(p.rail_E_Pa * p.rail_Iy_m4, h)
+    for i in range(n - 1):
+        K[2 * i:2 * i + 4, 2 * i:2 * i + 4] += ke
+    f = np.zeros(2 * n)
+    f[2 * int(round((x_load - x[0]) / h))] = -V
+    sup = np.arange(0, n, sub)
+    contact = np.ones(sup.size, dtype=bool)
+    for _ in range(100):
+        A = K.copy()
+        A[2 * sup[contact], 2 * sup[contact]] += p.fastening_kz_N_m
+        A[np.arange(0, 2 * n, 2), np.arange(0, 2 * n, 2)] += 1e-3          # the free parts stay solvable
+        A[np.arange(1, 2 * n, 2), np.arange(1, 2 * n, 2)] += 1e-3
+        w = np.linalg.solve(A, f)[2 * sup]
+        new = w <= 0.0
+        if np.array_equal(new, contact):
+            return w, contact
+        contact = new
+    raise AssertionError("reference lift-off iteration did not settle")
+
+
+@pytest.mark.parametrize("backend", ["numpy", "c"])
+@pytest.mark.parametrize("span_fraction", [0.0, 0.5])
+def test_released_rail_rests_on_compression_only_seats(span_fraction, backend):
+    """Every fastening failed: a vertical wheel load is carried by the bare seats in compression only (the
+    rail lifts freely beyond Hetenyi's first zero, about 3 pi / (4 beta) = 1.7 m), none by the fastenings."""
+    rail = _released(P, backend)
+    x_load, V = X_NODES[20] + span_fraction * SPACING, 100.0e3
+    loads = RailLoads([x_load], [0.0], [V], [0.0], [P.lateral_load_height_m])
+    rail.solve(loads)
+    w_ref, contact = dense_compression_only(P, x_load, V)
+    assert rail.converged and (~contact).any() and contact.sum() >= 3       # lift-off really is exercised
+    lo, hi = rail._window(loads)                                          # the solved window around the load
+    np.testing.assert_array_equal(~rail.lifted[lo:hi], contact[lo:hi])
+    seat_ref = np.where(contact, -P.fastening_kz_N_m * w_ref, 0.0)
+    np.testing.assert_allclose(rail.released_seat_N, seat_ref, atol=0.01 * V)
+    np.testing.assert_allclose(rail.w_m[lo:hi], w_ref[lo:hi], rtol=0.03, atol=1e-6)
+    assert rail.released_seat_N.sum() == pytest.approx(V, rel=1e-4) and np.all(rail.released_seat_N >= 0.0)
+    for arr in (rail.seat_load_N, rail.pad_force_N, rail.lateral_force_N, rail.roll_moment_Nm):
+        assert np.all(arr == 0.0)                  # the failed fastenings themselves carry nothing
+
+
+def _released_response(params, lv_ratio, x_load, backend, V=100.0e3):
+    rail = _released(params, backend)
+    rail.solve(RailLoads([x_load], [lv_ratio * V], [V], [0.0], [params.lateral_load_height_m]))
+    return rail
+
+
+def _onset(pred, lo, hi):
+    assert not pred(lo) and pred(hi)
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if pred(mid) else (mid, hi)
+    return hi
+
+
+@pytest.mark.parametrize("backend", ["numpy", "c"])
+def test_released_rail_rolls_over_at_classical_criterion(backend):
+    """A released rail is held upright only by its seats: it rolls about the base edge once L/V > (b/2)/h_L
+    (b = 150 mm, h_L = 158 mm: 0.475), with the foot friction (mu_seat = 1, above the criterion) holding."""
+    p = dataclasses.replace(P, fastening_seat_friction=1.0)
+    x_load = X_NODES[20] + 0.3
+    criterion = (p.rail_foot_width_m / 2) / p.lateral_load_height_m
+    rolled = lambda r: abs(_released_response(p, r, x_load, backend).phi_rad[20]) > p.fastening_roll_failure_rad
+    assert _onset(rolled, 0.2, 0.9) == pytest.approx(criterion, rel=0.05)
+    below = _released_response(p, 0.95 * criterion, x_load, backend)
+    assert below.converged and not (below.slip_sign != 0).all()
+    # moments about the base line: the seats' roll moments balance L h_L below the onset
+    assert below.released_roll_moment_Nm.sum() == pytest.approx(0.95 * criterion * 100.0e3 * p.lateral_load_height_m,
+                                                                rel=1e-3)
+    assert np.all(np.abs(below.released_roll_moment_Nm) <= below.released_seat_N * p.rail_foot_width_m / 2 + 1e-6)
+
+
+@pytest.mark.parametrize("backend", ["numpy", "c"])
+def test_released_rail_slides_at_seat_friction(backend):
+    """mu_seat = 0.3, below the rollover ratio: the released rail slides sideways once L > mu_seat V."""
+    p = dataclasses.replace(P, fastening_seat_friction=0.3)
+    x_load = X_NODES[20]
+    slides = lambda r: abs(_released_response(p, r, x_load, backend).v_m[20]) > 0.01
+    assert _onset(slides, 0.1, 0.45) == pytest.approx(0.3, rel=0.05)
+    below = _released_response(p, 0.28, x_load, backend)
+    assert below.converged and abs(below.v_m[20]) < 2e-3
+    assert -below.released_friction_N.sum() == pytest.approx(0.28 * 100.0e3, rel=1e-3)
+    assert np.all(np.abs(below.released_friction_N) <= 0.3 * below.released_seat_N + 1e-6)

@@ -20,6 +20,7 @@ parameters:
   fastening.lateral_failure_force: {value: 80.0e3, unit: N, source: "assumed: lateral force at which the guide plate, shoulder or bolt of one fastening fails", range: [50.0e3, 150.0e3]}
   fastening.uplift_failure_force: {value: 40.0e3, unit: N, source: "assumed: uplift (beyond the toe load) at which the clips of one fastening fail", range: [20.0e3, 60.0e3]}
   fastening.roll_failure_angle: {value: 0.08, unit: rad, source: "assumed: rail roll at which the gauge-side clip is overstrained (foot edge lifted 0.15 m x 0.08 = 12 mm, about the clip's working deflection)", range: [0.04, 0.15]}
+  fastening.seat_friction: {value: 0.5, unit: "1", source: "assumed: Coulomb friction of a released rail foot on its pad or bare sleeper seat (steel on rubber/polymer pad or on concrete; tie-plate static friction is quoted at 0.4-0.6)", range: [0.3, 1.0]}
   # --- rail 60E1 (EN 13674-1) ---------------------------------------------------------------------------
   rail.height: {value: 0.172, unit: m, source: "60E1, EN 13674-1: height 172.0 mm", range: [0.172, 0.172]}
   rail.foot_width: {value: 0.150, unit: m, source: "60E1, EN 13674-1: foot width 150.0 mm", range: [0.150, 0.150]}

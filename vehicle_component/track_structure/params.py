@@ -41,6 +41,7 @@ PARAMETER_TABLE: dict[str, tuple[str, str]] = {
     "fastening.lateral_failure_force": ("fastening_lateral_failure_N", "N"),
     "fastening.uplift_failure_force": ("fastening_uplift_failure_N", "N"),
     "fastening.roll_failure_angle": ("fastening_roll_failure_rad", "rad"),
+    "fastening.seat_friction": ("fastening_seat_friction", "1"),
     "rail.height": ("rail_height_m", "m"),
     "rail.foot_width": ("rail_foot_width_m", "m"),
     "rail.head_width": ("rail_head_width_m", "m"),
@@ -87,6 +88,7 @@ class TrackStructureParameters:
     fastening_lateral_failure_N: float = 80.0e3
     fastening_uplift_failure_N: float = 40.0e3
     fastening_roll_failure_rad: float = 0.08
+    fastening_seat_friction: float = 0.5
     rail_height_m: float = 0.172
     rail_foot_width_m: float = 0.150
     rail_head_width_m: float = 0.072
@@ -138,7 +140,7 @@ class TrackStructureParameters:
 
     def validate(self, where: str = "TrackStructureParameters") -> "TrackStructureParameters":
         nonneg = ("sleeper_first_x_m", "ballast_k_c", "ballast_crib_depth_m", "fastening_toe_load_N",
-                  "rail_lateral_load_depth_m", "impact_friction", "ballast_wheel_friction",
+                  "rail_lateral_load_depth_m", "impact_friction", "ballast_wheel_friction", "fastening_seat_friction",
                   "fastening_clip_stiffness_N_m")
         positive = [f.name for f in dataclasses.fields(self) if f.name not in nonneg]
         for name in positive:

@@ -113,7 +113,8 @@ class RailBeam:
         self.backend = "numpy" if self._c_solve is None else "c"
         self._rp = np.array([self.EIy, self.EIz, self.GJ, self.L_m, p.fastening_kz_N_m, p.fastening_ky_N_m,
                              p.fastening_clip_stiffness_N_m, p.fastening_toe_load_N, self.w_lift, self.k_phi,
-                             self.half_b, self.h_c, K_REG, float(_MAX_ACTIVE_SET)])
+                             self.half_b, self.h_c, K_REG, float(_MAX_ACTIVE_SET),
+                             p.fastening_seat_friction])
         self.reset_solution()
 
     def reset_solution(self):
@@ -122,10 +123,15 @@ class RailBeam:
         self.w_m, self.tw, self.v_m, self.tv, self.phi_rad = self._node
         self.lifted = np.zeros(n, dtype=bool)
         self.yield_sign = np.zeros(n, dtype=np.int8)
-        self.pad_force_N = np.full(n, self.p.fastening_toe_load_N)
+        self.pad_force_N = np.where(self.failed, 0.0, self.p.fastening_toe_load_N)   # unloaded: the toe load
         self.seat_load_N = np.zeros(n)
         self.lateral_force_N = np.zeros(n)
         self.roll_moment_Nm = np.zeros(n)
+        # the bare seat under a released rail (failed fastening): its own forces on the rail
+        self.released_seat_N = np.zeros(n)
+        self.released_friction_N = np.zeros(n)
+        self.released_roll_moment_Nm = np.zeros(n)
+        self.slip_sign = np.zeros(n, dtype=np.int8)
         self.loads = RailLoads(np.zeros(0), 0.0, 0.0)
         self._loads_packed = np.zeros((0, 5))
         self.converged = True        # False if an active set (lift-off, roll cap) did not settle
@@ -206,7 +212,7 @@ class RailBeam:
         arrs = [np.ascontiguousarray(a, dtype=np.float64) for a in
                 (s, loads.lateral_N, loads.vertical_N, loads.offset_m, loads.height_m)]
         e = np.ascontiguousarray(e, dtype=np.int64)
-        out = np.empty((11, m))
+        out = np.empty((15, m))
         status = self._c_solve(m, loads.x_m.size, self._rp.ctypes.data, ok.ctypes.data, e.ctypes.data,
                                *(a.ctypes.data for a in arrs), out.ctypes.data)
         if status:
@@ -217,8 +223,12 @@ class RailBeam:
         self.yield_sign[sl] = out[6].astype(np.int8)
         self.seat_load_N[sl], self.pad_force_N[sl] = out[7], out[8]
         self.lateral_force_N[sl], self.roll_moment_Nm[sl] = out[9], out[10]
+        self.released_seat_N[sl], self.released_friction_N[sl] = out[11], out[12]
+        self.released_roll_moment_Nm[sl], self.slip_sign[sl] = out[13], out[14].astype(np.int8)
 
     def _solve_vertical(self, loads, lo, hi):
+        """Vertical active set: an intact fastening lifts at w_lift onto its clips; a released rail's bare
+        seat is compression-only (k_z while w <= 0, nothing once lifted)."""
         p = self.p
         m = hi - lo
         nd = 2 * m
@@ -228,18 +238,19 @@ class RailBeam:
         N = _hermite(s, self.L_m)                               # (q,4)
         np.add.at(f, 2 * e[:, None] + np.arange(4)[None, :], -loads.vertical_N[:, None] * N)
         band = self._band("v", m, lambda: self._vertical_band(m))
+        w_off = np.where(ok, self.w_lift, 0.0)                  # lift-off point: toe load, or 0 on a bare seat
+        k_off = np.where(ok, p.fastening_clip_stiffness_N_m, 0.0)
         lifted = np.zeros(m, dtype=bool)
         for _ in range(_MAX_ACTIVE_SET):
-            kz = np.where(ok, np.where(lifted, p.fastening_clip_stiffness_N_m, p.fastening_kz_N_m), 0.0)
             ab = band.copy()
-            ab[3, 0::2] += kz
+            ab[3, 0::2] += np.where(lifted, k_off, p.fastening_kz_N_m)
             rhs = f.copy()
             # lifted: F = -P_toe - k_clip (w - w_lift) = -k_clip w - (P_toe - k_clip w_lift)
             rhs[0::2] -= np.where(ok & lifted, p.fastening_toe_load_N - p.fastening_clip_stiffness_N_m * self.w_lift,
                                   0.0)
             u = solveh_banded(ab, rhs)
             w = u[0::2]
-            new = ok & (w > self.w_lift)
+            new = w > w_off
             if np.array_equal(new, lifted):
                 break
             lifted = new
@@ -252,46 +263,64 @@ class RailBeam:
                                      (w - self.w_lift), -p.fastening_kz_N_m * w), 0.0)
         self.seat_load_N[lo:hi] = seat
         self.pad_force_N[lo:hi] = np.where(ok & ~lifted, p.fastening_toe_load_N + seat, 0.0)
+        self.released_seat_N[lo:hi] = np.where(~ok & ~lifted, -p.fastening_kz_N_m * w, 0.0)
 
-    def _solve_lateral_roll(self, loads, lo, hi):
-        p = self.p
+    def _lateral_loads(self, loads, lo, hi):
+        """Consistent load vector of the lateral-roll field: L (δv - (h_L - h_c) δφ) + (-V)(e δφ)."""
         m = hi - lo
-        nd = 3 * m                                          # per node: v, v', φ
-        ok = ~self.failed[lo:hi]
         e, s = self._element_of(loads.x_m, lo, hi)
         N = _hermite(s, self.L_m)
-        f = np.zeros(nd)
-        # L at height h_L: virtual work L (δv - (h_L - h_c) δφ); V (downwards) at offset e: (-V)(e δφ)
+        f = np.zeros(3 * m)                                 # per node: v, v', φ
         torque = -loads.lateral_N * (loads.height_m - self.h_c) - loads.vertical_N * loads.offset_m
         np.add.at(f, 3 * e[:, None] + np.array([0, 1, 3, 4])[None, :], loads.lateral_N[:, None] * N)
         np.add.at(f, 3 * e + 2, torque * (1.0 - s))
         np.add.at(f, 3 * e + 5, torque * s)
+        return f
+
+    def _solve_lateral_roll(self, loads, lo, hi):
+        """Lateral-roll active set: roll moment capped at (pad or seat compression) b/2 (Eq. roll cap); on a
+        released rail the foot's lateral spring k_y is capped at the seat friction mu_seat N (Coulomb)."""
+        p = self.p
+        m = hi - lo
+        ok = ~self.failed[lo:hi]
+        f = self._lateral_loads(loads, lo, hi)
         ky = np.where(ok, p.fastening_ky_N_m, 0.0)
         hc = self.h_c
         band = self._band(("l", ok.tobytes()), m, lambda: self._lateral_band(m, ky))
-        cap = np.where(ok, self.pad_force_N[lo:hi] * self.half_b, 0.0)
-        ysign = np.zeros(m)
+        seat_N = self.released_seat_N[lo:hi]
+        cap = np.where(ok, self.pad_force_N[lo:hi], seat_N) * self.half_b
+        cap_f = np.where(ok, 0.0, p.fastening_seat_friction * seat_N)
+        ysign, slip = np.zeros(m), np.zeros(m)
         for _ in range(_MAX_ACTIVE_SET):
-            kphi = np.where(ok & (ysign == 0), self.k_phi, 0.0)
+            kphi = np.where(ysign == 0, self.k_phi, 0.0)
+            kf = np.where(~ok & (slip == 0), p.fastening_ky_N_m, 0.0)   # sticking bare seat
             ab = band.copy()
-            ab[5, 2::3] += kphi
+            ab[5, 2::3] += kphi + kf * hc * hc
+            ab[5, 0::3] += kf
+            ab[3, 2::3] += kf * hc
             rhs = f.copy()
-            rhs[2::3] -= np.where(ok, ysign * cap, 0.0)      # yielded: pad moment on the rail = -sign * cap
+            rhs[2::3] -= ysign * cap + slip * cap_f * hc     # at a cap: the moment / friction on the rail
+            rhs[0::3] -= slip * cap_f
             u = solveh_banded(ab, rhs)
             phi = u[2::3]
+            f_el = p.fastening_ky_N_m * (u[0::3] + hc * phi)
             m_el = self.k_phi * phi
-            # holonomic law M = clip(k_φ φ, ±cap): at the cap where the elastic moment would exceed it
-            new = np.where(ok & (np.abs(m_el) > cap), np.sign(m_el), 0.0)
-            if np.array_equal(new, ysign):
+            # holonomic laws M = clip(k_φ φ, ±cap), F = clip(k_y v_f, ±mu N): capped where the elastic one exceeds
+            new = np.where(np.abs(m_el) > cap, np.sign(m_el), 0.0)
+            new_slip = np.where(~ok & (np.abs(f_el) > cap_f), np.sign(f_el), 0.0)
+            if np.array_equal(new, ysign) and np.array_equal(new_slip, slip):
                 break
-            ysign = new
+            ysign, slip = new, new_slip
         else:
             self.converged = False
         self.v_m[lo:hi], self.tv[lo:hi], self.phi_rad[lo:hi] = u[0::3], u[1::3], phi
         self.yield_sign[lo:hi] = ysign.astype(np.int8)
-        vf = u[0::3] + hc * phi
-        self.lateral_force_N[lo:hi] = -ky * vf                  # on the rail, at the foot
-        self.roll_moment_Nm[lo:hi] = np.where(ysign == 0, -kphi * phi, -ysign * cap) * ok
+        self.slip_sign[lo:hi] = slip.astype(np.int8)
+        moment = np.where(ysign == 0, -kphi * phi, -ysign * cap)
+        self.lateral_force_N[lo:hi] = -ky * (u[0::3] + hc * phi)          # on the rail, at the foot
+        self.roll_moment_Nm[lo:hi] = moment * ok
+        self.released_friction_N[lo:hi] = np.where(ok, 0.0, np.where(slip == 0, -f_el, -slip * cap_f))
+        self.released_roll_moment_Nm[lo:hi] = moment * ~ok
 
     def _check_failures(self, lo, hi):
         p = self.p

@@ -200,9 +200,11 @@ int dcw_track_wheels(int n, int nr, int nc, int nq, const double *P, const doubl
 /* ---------------------------------------------------------------------------------------------------------
  * Rails (rails.py RailBeam._solve_vertical / _solve_lateral_roll, same equations): one rail's window of m
  * fastening nodes, nq point loads in element e[q] at local coordinate s[q] in [0, 1].
- * RP: EIy, EIz, GJ, span, kz, ky, k_clip, P_toe, w_lift, k_phi, half_b, h_c, K_reg, max_iter.
+ * RP: EIy, EIz, GJ, span, kz, ky, k_clip, P_toe, w_lift, k_phi, half_b, h_c, K_reg, max_iter, mu_seat.
  * ok[i]: fastening intact. OUT[k*m + i] for k = 0 w, 1 w', 2 v, 3 v', 4 phi, 5 lifted, 6 yield sign,
- * 7 seat force on the rail, 8 pad force, 9 lateral force on the rail, 10 roll moment on the rail.
+ * 7 seat force on the rail, 8 pad force, 9 lateral force on the rail, 10 roll moment on the rail (all 0 at
+ * a failed fastening), 11-13 the bare seat under a released rail: vertical force (compression only),
+ * foot friction (|F| <= mu_seat N) and roll moment (|M| <= N b/2) on the rail, 14 friction slip sign.
  * Returns 0, or bits 1/2 when the vertical/lateral active set did not settle, 4 if a matrix was not
  * positive definite. A banded Cholesky factor
  * (lower band, row i holds A(i, i-k) at k) solves each linear system.
@@ -266,12 +268,14 @@ int dcw_rail_solve(int m, int nq, const double *RP, const uint8_t *ok, const int
     double EIy = RP[0], EIz = RP[1], GJ = RP[2], Ls = RP[3], kz = RP[4], ky = RP[5], kclip = RP[6];
     double Ptoe = RP[7], wl = RP[8], kphi = RP[9], hb = RP[10], hc = RP[11], kreg = RP[12];
     int maxit = (int)RP[13], status = 0;
+    double mu = RP[14];
     int Nv = 2 * m, Nl = 3 * m;
     double *Av = malloc(sizeof(double) * Nv * 4), *fv = calloc(Nv, sizeof(double)), *uv = malloc(sizeof(double) * Nv);
     double *Al = malloc(sizeof(double) * Nl * 6), *fl = calloc(Nl, sizeof(double)), *ul = malloc(sizeof(double) * Nl);
     double *base_v = calloc(Nv * 4, sizeof(double)), *base_l = calloc(Nl * 6, sizeof(double));
     uint8_t *lifted = calloc(m, 1), *newl = calloc(m, 1);
     double *ys = calloc(m, sizeof(double)), *ysn = calloc(m, sizeof(double)), *cap = calloc(m, sizeof(double));
+    double *sl = calloc(m, sizeof(double)), *sln = calloc(m, sizeof(double)), *capf = calloc(m, sizeof(double));
     double K[4][4], N[4];
     /* vertical: elements, regularisation, loads */
     beam_k(EIy, Ls, K);
@@ -287,15 +291,14 @@ int dcw_rail_solve(int m, int nq, const double *RP, const uint8_t *ok, const int
     for (it = 0; it < maxit; ++it) {
         memcpy(Av, base_v, sizeof(double) * Nv * 4);
         memcpy(uv, fv, sizeof(double) * Nv);
-        for (int i = 0; i < m; ++i) {
-            if (!ok[i]) continue;
-            Av[(2 * i) * 4] += lifted[i] ? kclip : kz;
-            if (lifted[i]) uv[2 * i] -= Ptoe - kclip * wl;
+        for (int i = 0; i < m; ++i) {            /* a released rail's bare seat: k_z while w <= 0 */
+            Av[(2 * i) * 4] += lifted[i] ? (ok[i] ? kclip : 0.0) : kz;
+            if (ok[i] && lifted[i]) uv[2 * i] -= Ptoe - kclip * wl;
         }
         if (band_solve(Nv, 3, Av, uv)) status |= 4;
         int same = 1;
         for (int i = 0; i < m; ++i) {
-            newl[i] = ok[i] && (uv[2 * i] > wl);
+            newl[i] = uv[2 * i] > (ok[i] ? wl : 0.0);
             if (newl[i] != lifted[i]) same = 0;
         }
         if (same) break;
@@ -310,7 +313,9 @@ int dcw_rail_solve(int m, int nq, const double *RP, const uint8_t *ok, const int
         OUT[5 * m + i] = lifted[i];
         OUT[7 * m + i] = seat;
         OUT[8 * m + i] = (ok[i] && !lifted[i]) ? Ptoe + seat : 0.0;
-        cap[i] = ok[i] ? OUT[8 * m + i] * hb : 0.0;
+        OUT[11 * m + i] = (!ok[i] && !lifted[i]) ? -kz * w : 0.0;
+        cap[i] = (ok[i] ? OUT[8 * m + i] : OUT[11 * m + i]) * hb;
+        capf[i] = ok[i] ? 0.0 : mu * OUT[11 * m + i];
     }
     /* lateral and roll */
     beam_k(EIz, Ls, K);
@@ -341,32 +346,44 @@ int dcw_rail_solve(int m, int nq, const double *RP, const uint8_t *ok, const int
         memcpy(Al, base_l, sizeof(double) * Nl * 6);
         memcpy(ul, fl, sizeof(double) * Nl);
         for (int i = 0; i < m; ++i) {
-            if (ok[i] && ys[i] == 0.0) Al[(3 * i + 2) * 6] += kphi;
-            if (ok[i]) ul[3 * i + 2] -= ys[i] * cap[i];
+            if (ys[i] == 0.0) Al[(3 * i + 2) * 6] += kphi;
+            ul[3 * i + 2] -= ys[i] * cap[i] + sl[i] * capf[i] * hc;
+            ul[3 * i] -= sl[i] * capf[i];
+            if (!ok[i] && sl[i] == 0.0) {         /* sticking bare seat: k_y at the foot */
+                Al[(3 * i) * 6] += ky;
+                Al[(3 * i + 2) * 6 + 2] += ky * hc;
+                Al[(3 * i + 2) * 6] += ky * hc * hc;
+            }
         }
         if (band_solve(Nl, 5, Al, ul)) status |= 4;
         int same = 1;
         for (int i = 0; i < m; ++i) {
             double mel = kphi * ul[3 * i + 2];
-            ysn[i] = (ok[i] && fabs(mel) > cap[i]) ? ((mel > 0.0) - (mel < 0.0)) : 0.0;
-            if (ysn[i] != ys[i]) same = 0;
+            double fel = ky * (ul[3 * i] + hc * ul[3 * i + 2]);
+            ysn[i] = fabs(mel) > cap[i] ? ((mel > 0.0) - (mel < 0.0)) : 0.0;
+            sln[i] = (!ok[i] && fabs(fel) > capf[i]) ? ((fel > 0.0) - (fel < 0.0)) : 0.0;
+            if (ysn[i] != ys[i] || sln[i] != sl[i]) same = 0;
         }
         if (same) break;
         memcpy(ys, ysn, sizeof(double) * m);
+        memcpy(sl, sln, sizeof(double) * m);
     }
     if (it == maxit) status |= 2;
     for (int i = 0; i < m; ++i) {
         double v = ul[3 * i], phi = ul[3 * i + 2];
-        double k = ok[i] ? ky : 0.0, kp = (ok[i] && ys[i] == 0.0) ? kphi : 0.0;
+        double k = ok[i] ? ky : 0.0, M = ys[i] == 0.0 ? -kphi * phi : -ys[i] * cap[i];
         OUT[2 * m + i] = v;
         OUT[3 * m + i] = ul[3 * i + 1];
         OUT[4 * m + i] = phi;
         OUT[6 * m + i] = ys[i];
         OUT[9 * m + i] = -k * (v + hc * phi);
-        OUT[10 * m + i] = ok[i] ? (ys[i] == 0.0 ? -kp * phi : -ys[i] * cap[i]) : 0.0;
+        OUT[10 * m + i] = ok[i] ? M : 0.0;
+        OUT[12 * m + i] = ok[i] ? 0.0 : (sl[i] == 0.0 ? -ky * (v + hc * phi) : -sl[i] * capf[i]);
+        OUT[13 * m + i] = ok[i] ? 0.0 : M;
+        OUT[14 * m + i] = sl[i];
     }
     free(Av); free(fv); free(uv); free(Al); free(fl); free(ul); free(base_v); free(base_l);
-    free(lifted); free(newl); free(ys); free(ysn); free(cap);
+    free(lifted); free(newl); free(ys); free(ysn); free(cap); free(sl); free(sln); free(capf);
     return status;
 }
 
