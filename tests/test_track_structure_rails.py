@@ -152,8 +152,9 @@ def test_failed_fastening_carries_nothing_afterwards():
     assert (rail.seat_load_N.sum() + rail.released_seat_N.sum()) == pytest.approx(50.0e3, rel=1e-4)
     assert -(rail.lateral_force_N.sum() + rail.released_friction_N.sum()) == pytest.approx(-5.0e3, rel=1e-3)
     assert np.all(np.abs(rail.released_friction_N) <= P.fastening_seat_friction * rail.released_seat_N + 1e-6)
+    # released but upright and on its seats, it is still there for the wheel (the seats carry it)
     lat, ver, roll, guides = ts.rail_pose([x_k, x_k + 5.0], [1, 1])
-    assert not guides[0] and guides[1]
+    assert not rail.guides_at([x_k])[0] and guides[0] and guides[1]
     # the left rail saw no load and nothing failed there
     assert not ts.rails[0].failed.any()
 
@@ -257,3 +258,35 @@ def test_released_rail_slides_at_seat_friction(backend):
     assert below.converged and abs(below.v_m[20]) < 2e-3
     assert -below.released_friction_N.sum() == pytest.approx(0.28 * 100.0e3, rel=1e-3)
     assert np.all(np.abs(below.released_friction_N) <= 0.3 * below.released_seat_N + 1e-6)
+
+
+def _pose_after(loads_lat_N, loads_ver_N, mu=0.5):
+    """A TrackStructure whose right rail is released over its whole length, after one rail solve."""
+    ts = TrackStructure(dataclasses.replace(P, fastening_seat_friction=mu), x_range_m=(0.0, 30.0))
+    rail = ts.rails[1]
+    rail.failed[:] = True
+    rail.failure_mode[:] = 1
+    x_k = rail.x_m[20] + 0.3
+    ts.update_rails([x_k], [1], [loads_lat_N], [loads_ver_N])
+    return ts, rail, x_k
+
+
+def test_released_rail_is_present_while_seated_and_absent_when_rolled_lifted_slid_or_run_under():
+    """rail_pose's presence flag for a released rail: present under a wheel that it carries (upright, on its
+    seats); absent once it rolls over (L/V above (b/2)/h_L), lifts off (an upward load), slides off its
+    seats (L above mu_seat V) or has been run under (mode 4)."""
+    crit = (P.rail_foot_width_m / 2) / P.lateral_load_height_m
+    ts, rail, x = _pose_after(-0.3 * 100e3, 100e3)
+    assert ts.rail_pose([x], [1])[3][0] and not rail.guides_at([x])[0]
+    ts, rail, x = _pose_after(-1.05 * crit * 100e3, 100e3, mu=1.0)            # rolls about its base edge
+    roll = ts.rail_pose([x], [1])[2][0]
+    assert abs(roll) > P.fastening_roll_failure_rad and not ts.rail_pose([x], [1])[3][0]
+    ts, rail, x = _pose_after(0.0, -10e3)                                      # pulled up: off both seats
+    assert rail.lifted[20] and rail.lifted[21] and not ts.rail_pose([x], [1])[3][0]
+    ts, rail, x = _pose_after(-0.45 * 100e3, 100e3, mu=0.3)                   # slides off its seats
+    assert abs(rail.v_m[20]) > rail.half_b and not ts.rail_pose([x], [1])[3][0]
+    ts, rail, x = _pose_after(-0.1 * 100e3, 100e3)
+    ts.update_rails([x, x + 3.0], [1, 1], [-10e3, -10e3], [100e3, 100e3])     # a bogie's two wheels
+    assert ts.rail_pose([x, x + 3.0], [1, 1])[3].all()
+    rail.fail_span([x])                                                       # R1: a wheelset ran under it
+    assert not ts.rail_pose([x], [1])[3][0] and ts.rail_pose([x + 3.0], [1])[3][0]

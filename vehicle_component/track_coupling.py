@@ -348,7 +348,8 @@ class TrackCoupling:
         self._stage = None
 
 
-_RAIL_STATE = ("failed", "failure_mode", "lifted", "yield_sign", "_loads_packed", "converged", "loads")
+_RAIL_STATE = ("failed", "failure_mode", "lifted", "yield_sign", "slip_sign", "_loads_packed", "converged",
+               "loads")
 
 
 def _structure_state(ts):

@@ -374,16 +374,28 @@ class RailBeam:
         return v - (h - self.h_c) * phi
 
     def fail_span(self, x_m, mode: int = 4) -> None:
-        """Fail for good the intact fastenings of the spans at x (mode 4: a wheel or axle part occupies the
-        rail's place there, see TrackCoupling._run_under)."""
+        """Fail for good the fastenings of the spans at x (mode 4: a wheel or axle part occupies the rail's
+        place there, see TrackCoupling._run_under); a fastening that had failed already is marked run under
+        too, so that its released rail there is absent for good (present_at)."""
         x = np.atleast_1d(np.asarray(x_m, float))
         e = np.clip(((x - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)
         for i in np.concatenate([e, e + 1]):
-            if not self.failed[i]:
-                self.failed[i], self.failure_mode[i] = True, mode
+            self.failed[i], self.failure_mode[i] = True, mode
 
     def guides_at(self, x_m):
-        """True where the rail still guides: both fastenings of the span at x intact."""
+        """True where the fastenings hold the rail: both fastenings of the span at x intact."""
         x = np.atleast_1d(np.asarray(x_m, float))
         e = np.clip(((x - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)
         return ~(self.failed[e] | self.failed[e + 1])
+
+    def present_at(self, x_m, v_m, phi_rad):
+        """True where the rail is there for a wheel at x (its centroid lateral v and roll φ at x): upright
+        (|φ| <= the roll failure angle) and either held by its fastenings (guides_at) or, released, still
+        on its seats: not lifted off both seats of the span, its foot within half its width of the seat
+        (v + h_c φ, Eq. foot), and not run under (failure mode 4)."""
+        x = np.atleast_1d(np.asarray(x_m, float))
+        e = np.clip(((x - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)
+        upright = np.abs(phi_rad) <= self.p.fastening_roll_failure_rad
+        run_under = (self.failure_mode[e] == 4) | (self.failure_mode[e + 1] == 4)
+        seated = ~(self.lifted[e] & self.lifted[e + 1]) & (np.abs(v_m + self.h_c * phi_rad) <= self.half_b)
+        return upright & (self.guides_at(x) | (seated & ~run_under))

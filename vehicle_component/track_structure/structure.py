@@ -207,7 +207,8 @@ class TrackStructure:
 
     def rail_pose(self, x_m, rail_index):
         """Per query: head lateral displacement at the gauge point (m), vertical displacement (m), roll (rad)
-        and whether the rail still guides there (both fastenings of the span intact)."""
+        and whether the rail is there for the wheel (RailBeam.present_at: upright, and held by its
+        fastenings or, released, still on its seats)."""
         x_m = np.atleast_1d(np.asarray(x_m, float))
         idx = np.atleast_1d(np.asarray(rail_index))
         lat = np.zeros(x_m.size); ver = np.zeros(x_m.size); roll = np.zeros(x_m.size)
@@ -218,7 +219,7 @@ class TrackStructure:
                 w, v, phi = rail.displacement_at(x_m[sel])
                 lat[sel] = rail.head_from(v, phi)
                 ver[sel], roll[sel] = w, phi
-                guides[sel] = rail.guides_at(x_m[sel]) & (np.abs(phi) <= self.params.fastening_roll_failure_rad)
+                guides[sel] = rail.present_at(x_m[sel], v, phi)
         return lat, ver, roll, guides
 
     @property
