@@ -7,7 +7,9 @@ Per case: whether and when a front-bogie wheel is first flagged derailed and whi
 the end; bogie 1's largest outward offset; the largest radial reach of a control point (Eq. 4's measure);
 the invariants over every output step — the largest diag.max_interpenetration_m (with its track and frame
 parts) and the sum of diag.contact_out_of_domain — and, on the structure, the rails under a wheelset that no
-longer guide (summed over output steps; in brackets those still upright, |roll| <= 0.08 rad), fastenings failed (with their positions), the largest
+are absent for the wheel (summed over output steps; in brackets those still upright, |roll| <= 0.08 rad), the
+released rails (a failed fastening in the span) that are present because they still stand on their seats,
+fastenings failed (with their positions), the largest
 |rail roll| under a wheelset, sleeper strikes and the largest strike force.
 """
 from __future__ import annotations
@@ -39,7 +41,8 @@ def run_case(name, structure, duration_s=2.0, dt_s=0.002):
     m.fail_element(f"journal.ws2.{c['side']}", c["fail_time_s"])
     out = -1.0 if m.track.kappa_curve_1_m >= 0 else 1.0
     r = dict(name=name, structure=structure, first=None, reach=-np.inf, reach_cp="", b1_out=-np.inf,
-             interp=0.0, track=0.0, frame=0.0, ood=0, roll=0.0, peak=0.0, released=0, released_upright=0)
+             interp=0.0, track=0.0, frame=0.0, ood=0, roll=0.0, peak=0.0, released=0, released_upright=0,
+             seated=0)
     derailed = np.zeros(8, dtype=bool)
     t0 = time.process_time()
     while m.time_s < duration_s - 1e-9:
@@ -60,6 +63,9 @@ def run_case(name, structure, duration_s=2.0, dt_s=0.002):
             c = m.contact
             r["released"] += int((~c.rail_guides).sum())
             r["released_upright"] += int((~c.rail_guides & (np.abs(c.rail_roll_rad) <= 0.08)).sum())
+            s_ws = np.asarray(c._kinematics_now()[1], dtype=float)
+            held = np.column_stack([rail.guides_at(s_ws) for rail in c.ts.rails])
+            r["seated"] += int((c.rail_guides & ~held).sum())     # released, but upright on its seats
         r["ood"] += int(o["diag.contact_out_of_domain"])
         r["roll"] = max([r["roll"]] + [abs(o[f"wheelset{i}.rail_roll_{s}"]) for i in range(1, 5)
                                        for s in ("left", "right")])
@@ -74,7 +80,8 @@ def run_case(name, structure, duration_s=2.0, dt_s=0.002):
 
 HEADER = ["case", "track", "front bogie derailed (first; wheelsets at the end)", "bogie 1 out, max [m]",
           "largest reach [m] (point)", "max interpenetration (track / frame) [mm]", "out of domain", "fastenings failed",
-          "max rail roll [rad]", "released rails under a wheelset (of them upright), output steps",
+          "max rail roll [rad]", "absent rails under a wheelset (of them upright), output steps",
+          "released rails present on their seats, output steps",
           "sleeper strikes", "largest strike [kN]", "CPU s"]
 
 
@@ -88,7 +95,8 @@ def row(r) -> str:
              f"{r['reach']:.2f} ({r['reach_cp']})",
              f"{1e3 * r['interp']:.1f} ({1e3 * r['track']:.1f} / {1e3 * r['frame']:.1f})", str(r["ood"]),
              f"{len(r['failed'])}" + (f": {fails}" if fails else ""), f"{r['roll']:.4f}",
-             f"{r['released']} ({r['released_upright']})" if r["structure"] else "-", str(r["strikes"]),
+             f"{r['released']} ({r['released_upright']})" if r["structure"] else "-",
+             str(r["seated"]) if r["structure"] else "-", str(r["strikes"]),
              f"{r['peak'] / 1e3:.0f}", f"{r['cpu']:.0f}"]
     return "| " + " | ".join(cells) + " |"
 

@@ -21,12 +21,17 @@ Solution per `solve()` (called by the caller once per accepted step, with the wh
 step): the vertical active set (lift-off) first, then the lateral-roll active set (cap reached / released),
 each a banded Cholesky solve over the window of nodes within `window_m` of a load (free ends; every DOF
 carries a regularising spring of 1 N/m or 1 N·m/rad so that a released section stays solvable).
-Afterwards each fastening is checked against its limits and fails for good (`failed`, carries nothing) when
+Afterwards each fastening is checked against its limits and fails for good (`failed`: clip, toe load and its
+strength carry nothing) when
   |k_y v_f| > lateral failure force,  clip force beyond the toe load > uplift failure force,  or
   |φ| > roll failure angle (a section rolled over its base edge; the clips are overstrained).
+The released rail still rests on its bare seat (outputs `released_*`): compression only, N = -k_z w while
+w <= 0; the roll law with the cap N b/2; and the foot's Coulomb friction as the capped elastic law
+F = -k_y v_f while |F| <= mu_seat N, else -/+ mu_seat N (the foot slides), in the same active set as the roll cap.
 Once every fastening of a window is at its cap, nothing holds the rail's roll but the regularising spring,
 the roll grows without bound and the roll-angle check fails those fastenings: the rollover of the classical
-criterion L/V > (b/2)/h_L for an unclamped rail (P_toe = 0).
+criterion L/V > (b/2)/h_L for an unclamped rail (P_toe = 0) or a released one; a released rail slides once
+L > mu_seat V.
 """
 from __future__ import annotations
 
