@@ -230,3 +230,25 @@ def test_a_rail_that_comes_back_inside_a_wheelset_is_run_under():
     # with the rail kept absent the sunk wheelset's left wheel has no unresisted overlap
     c._set_rail_pose(*pose)
     assert c._rail_contact(kin).overlap_m[0, 0] == 0.0
+
+
+def test_a_released_rail_on_its_seats_inside_a_sunk_wheelset_is_run_under():
+    """R1 for a rail that stands only on its seats: wheelset 1's span of the left rail is released (lateral
+    failure) but upright and seated, so present; wheelset 1 is 0.15 m low (its left wheel over the head, the
+    tread 0.15 m into it), which that rail cannot resist: the span is marked run under (mode 4) and the rail
+    is absent there; nothing else changes."""
+    m = tangent_model()
+    m.initialize("equilibrium")
+    c = m.contact
+    kin, s = c._kinematics_now()
+    kin.z_m[0] -= 0.15
+    x = np.repeat(np.asarray(s, dtype=float), 2)
+    idx = np.tile([0, 1], 4)
+    left = c.ts.rails[0]
+    e = int((s[0] - left.x_m[0]) // left.L_m)
+    left.failed[[e, e + 1]], left.failure_mode[[e, e + 1]] = True, 1
+    assert c.ts.rail_pose(x, idx)[3].all() and not left.guides_at([s[0]])[0]   # released, present
+    c._set_rail_pose(np.zeros(8), np.zeros(8), np.zeros(8), np.ones(8, dtype=bool))
+    guides = c._run_under(kin, c.ts.rail_pose(x, idx), x, idx)[3].reshape(4, 2)
+    assert not guides[0, 0] and guides[:, 1].all() and guides[1:].all()
+    assert (left.failure_mode[[e, e + 1]] == 4).all() and left.failed.sum() == 2

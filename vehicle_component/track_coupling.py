@@ -301,17 +301,20 @@ class TrackCoupling:
         self._set_rail_pose(*pose)
 
     def _run_under(self, kin, pose, x, idx):
-        """The rail pose after R1 (run under): a rail that comes back under a wheelset (it did not guide there
-        at the last update and does now: the wheelset has run from a released span onto an intact one) and
-        would overlap one of its wheels or axle parts beyond what the contact laws resist (Eq. O1 of the
-        contact, or a part overlap), more than without it, cannot stand there: the wheelset has run under it.
-        The fastenings of that span fail (mode 4) and the rail there stays released."""
-        back = pose[3].reshape(-1, 2) & ~self.rail_guides
+        """The rail pose after R1 (run under): a rail that comes back under a wheelset (it was absent there
+        at the last update and is present now: the wheelset has run from an absent stretch onto a present
+        one) or that stands there only on its seats (released fastenings), and would overlap one of its wheels
+        or axle parts beyond what the contact laws resist (Eq. O1 of the contact, or a part overlap), more
+        than without it, cannot stand there: the wheelset has run under it (or pushed it aside). The
+        fastenings of that span are marked run under (mode 4) and the rail there stays absent."""
+        present = pose[3].reshape(-1, 2)
+        held = np.column_stack([r.guides_at(x.reshape(-1, 2)[:, k]) for k, r in enumerate(self.ts.rails)])
+        back = present & (~self.rail_guides | ~held)      # back, or released and held only by its seats
         if not back.any():
             return pose
-        saved, prev = self.inner._acc.copy(), self.rail_guides.copy()
+        saved = self.inner._acc.copy()
         try:                                   # two evaluations that are not stages of the step
-            self._set_rail_pose(*pose[:3], (pose[3].reshape(-1, 2) & prev).ravel())
+            self._set_rail_pose(*pose[:3], (present & ~back).ravel())
             without = self._rail_contact(kin)
             self._set_rail_pose(*pose)
             with_back = self._rail_contact(kin)
