@@ -204,11 +204,8 @@ def test_vehicle_fmu_runs_on_the_track_structure(builtin_fmus):
     assert r["track.sleeper_impacts"][-1] >= 4
 
 
-def test_a_rail_that_comes_back_inside_a_wheelset_is_run_under():
-    """R1 (TrackCoupling._run_under): wheelsets 1 and 2 come from a released span of the left rail onto
-    an intact one. Wheelset 1 is 0.15 m below its nominal height (its wheels over the heads, treads 0.15 m
-    into them: it dropped while the rail was absent), so that rail cannot stand there: its span fails
-    (mode 4) and stays released. Wheelset 2 is at its nominal height: the rail comes back and guides."""
+def _sunk_front_wheelset():
+    """The tangent model at equilibrium with wheelset 1 0.15 m below its nominal height (kinematics only)."""
     m = tangent_model()
     m.initialize("equilibrium")
     c = m.contact
@@ -216,6 +213,15 @@ def test_a_rail_that_comes_back_inside_a_wheelset_is_run_under():
     kin.z_m[0] -= 0.15
     x = np.repeat(np.asarray(s, dtype=float), 2)
     idx = np.tile([0, 1], 4)
+    return c, kin, s, x, idx
+
+
+def test_a_rail_that_comes_back_inside_a_wheelset_is_run_under():
+    """R1 (TrackCoupling._run_under): wheelsets 1 and 2 come from a released span of the left rail onto
+    an intact one. Wheelset 1 is 0.15 m below its nominal height (its wheels over the heads, treads 0.15 m
+    into them: it dropped while the rail was absent), so that rail cannot stand there: its span fails
+    (mode 4) and stays released. Wheelset 2 is at its nominal height: the rail comes back and guides."""
+    c, kin, s, x, idx = _sunk_front_wheelset()
     prev = np.ones((4, 2), dtype=bool)
     prev[:2, 0] = False                                  # the left rail did not guide under wheelsets 1, 2
     c._set_rail_pose(np.zeros(8), np.zeros(8), np.zeros(8), prev.ravel())
@@ -237,13 +243,7 @@ def test_a_released_rail_on_its_seats_inside_a_sunk_wheelset_is_run_under():
     failure) but upright and seated, so present; wheelset 1 is 0.15 m low (its left wheel over the head, the
     tread 0.15 m into it), which that rail cannot resist: the span is marked run under (mode 4) and the rail
     is absent there; nothing else changes."""
-    m = tangent_model()
-    m.initialize("equilibrium")
-    c = m.contact
-    kin, s = c._kinematics_now()
-    kin.z_m[0] -= 0.15
-    x = np.repeat(np.asarray(s, dtype=float), 2)
-    idx = np.tile([0, 1], 4)
+    c, kin, s, x, idx = _sunk_front_wheelset()
     left = c.ts.rails[0]
     e = int((s[0] - left.x_m[0]) // left.L_m)
     left.failed[[e, e + 1]], left.failure_mode[[e, e + 1]] = True, 1
