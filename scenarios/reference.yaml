@@ -6,7 +6,7 @@
 # only strike the frame around it. The paper does not say which side; the inner (left) one is taken because
 # it unloads the diagonal wheel, the leading outer (flanging) wheel, and derails the front bogie OUTWARDS,
 # towards the wall; the outer journal derails it inwards (docs/validation.md, Vehicle, "Journal fracture").
-# What happens with this vehicle model: wheelset 2 leaves the rails at ~0.75 s, but the free axle end is held in
+# What happens with this vehicle model: wheelset 2 leaves the rails at ~0.73 s, but the free axle end is held in
 # the frame opening and the bogie by the carbody (traction rod, rotation and damper end stops), so the leading
 # wheelset stays on the rails and the front bogie does not swing out. THE WALL IS NEVER STRUCK: no point of
 # the vehicle comes nearer than ~0.6 m to the wall's track-side face (2.05 m); F = M_tot = M* = 0. The same

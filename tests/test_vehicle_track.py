@@ -69,3 +69,16 @@ def test_bad_track_parameters_are_named():
         Track(TrackParameters(cant_m=2.0))
     with pytest.raises(ParameterError, match="unknown track parameter"):
         TrackParameters().set_value("track.radius", 3.0)
+
+
+def test_scalar_heading_follows_the_closed_form_on_straight_clothoid_and_circle():
+    """Track.heading_at_rad (Python floats, the per-step speed output) against the closed forms: 0 on the
+    straight, u²/(2RL) on the clothoid, L/(2R) + (s − L0 − L)/R on the circle; and equal to heading_rad."""
+    R, L, L0 = 1000.0, 120.0, 50.0
+    tr = Track(TrackParameters(curve_radius_m=R, cant_m=0.1, straight_length_m=L0, transition_length_m=L,
+                               length_m=600.0, grid_step_m=1.0))
+    for s in (10.0, 49.5, 50.0, 77.3, 140.0, 170.0, 233.7, 480.2):
+        u = min(max(s - L0, 0.0), L)
+        exact = u * u / (2 * R * L) + max(s - L0 - L, 0.0) / R
+        assert tr.heading_at_rad(s) == pytest.approx(exact, abs=1e-12), s
+        assert tr.heading_at_rad(s) == pytest.approx(float(tr.heading_rad(np.array([s]))[0]), abs=1e-15), s

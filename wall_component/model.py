@@ -94,6 +94,7 @@ class WallModel:
         self._steps = 0
         self._out_step = -1
         self._out: dict = {}
+        self._moments_at_rest: dict | None = None       # Eqs. 11-13 of x = 0, computed on first use
 
     # -- inputs -------------------------------------------------------------------------------------------
     def set_points(self, position_m, velocity_m_s, active=None) -> None:
@@ -390,7 +391,7 @@ class WallModel:
     def _compute_moments(self) -> dict:
         """Eqs. 11-13 at the end of the step; a wall exactly at rest has the moments of x = 0, computed once."""
         if self.integrator.at_rest():
-            if getattr(self, "_moments_at_rest", None) is None:
+            if self._moments_at_rest is None:
                 self._moments_at_rest = self._moments_of(self.integrator.x_ext)
             return self._moments_at_rest
         return self._moments_of(self.integrator.x_ext)
