@@ -3,9 +3,11 @@ classical rollover criterion, and fastenings that stay failed.
 
 The reference is a separate finite-element model of the same beam on discrete supports: a fine mesh
 (12 elements per sleeper span, the load on a mesh node), all five fields per node (w, w', v, v', φ) in one
-dense matrix, the whole rail with free ends, solved by numpy. The library meshes node-to-node between
-fastenings, loads between nodes through shape functions plus the fixed-fixed particular solution, and
-solves a window around the load with banded Cholesky.
+dense matrix, the whole rail solved by numpy, under its self-weight q = 60.21 kg/m x 9.81 m/s^2 (EN 13674-1)
+as the consistent loads of a uniform load on every fine element, the rail continuing beyond both ends (the
+half-span beyond the end fastening adds its own consistent loads there). The library meshes node-to-node
+between fastenings, loads between nodes through shape functions plus the fixed-fixed particular solution,
+and solves a window around the load with banded Cholesky.
 """
 import dataclasses
 import math
@@ -16,6 +18,7 @@ import pytest
 from vehicle_component.track_structure import RailBeam, RailLoads, TrackStructure, TrackStructureParameters
 
 P = TrackStructureParameters()
+Q_N_M = 60.21 * 9.81                 # 60E1 self-weight per length (EN 13674-1 linear mass), N/m
 SPACING = P.sleeper_spacing_m
 N_SLEEPERS = 41
 X_NODES = 0.3 + SPACING * np.arange(N_SLEEPERS)
@@ -25,6 +28,26 @@ def _hermite_k(EI, h):
     c = EI / h ** 3
     return c * np.array([[12, 6 * h, -12, 6 * h], [6 * h, 4 * h * h, -6 * h, 2 * h * h],
                          [-12, -6 * h, 12, -6 * h], [6 * h, 2 * h * h, -6 * h, 4 * h * h]])
+
+
+def _weight_loads(n, h, stride, q=Q_N_M):
+    """Consistent loads (on w, w' of every node; `stride` DOFs per node) of a uniform downward q on n - 1 fine
+    elements of length h, plus half a sleeper span beyond each end (the rail continues there)."""
+    f = np.zeros(stride * n)
+    fe = -q * np.array([h / 2, h * h / 12, h / 2, -h * h / 12])
+    for i in range(n - 1):
+        f[[stride * i, stride * i + 1, stride * (i + 1), stride * (i + 1) + 1]] += fe
+    f[0] -= q * SPACING / 2
+    f[1] += q * SPACING ** 2 / 12
+    f[stride * (n - 1)] -= q * SPACING / 2
+    f[stride * (n - 1) + 1] -= q * SPACING ** 2 / 12
+    return f
+
+
+def _window_weight_N(rail, x_load):
+    """Weight of the solved stretch: q times the tributary spans of the window's fastenings."""
+    lo, hi = rail._window(RailLoads([x_load], 0.0, 0.0))
+    return Q_N_M * SPACING * (hi - lo)
 
 
 def dense_reference(p, x_load, lateral_N, vertical_N, offset_m, height_m, sub=12):
@@ -47,7 +70,7 @@ def dense_reference(p, x_load, lateral_N, vertical_N, offset_m, height_m, sub=12
         K[a, a] += p.fastening_kz_N_m
         K[np.ix_([a + 2, a + 4], [a + 2, a + 4])] += p.fastening_ky_N_m * np.array([[1, hc], [hc, hc * hc]])
         K[a + 4, a + 4] += k_roll
-    f = np.zeros(nd)
+    f = _weight_loads(n, h, 5)
     js = []
     for xl, L, V, e, hl in zip(*(np.atleast_1d(a) for a in np.broadcast_arrays(x_load, lateral_N, vertical_N,
                                                                                   offset_m, height_m))):
@@ -77,8 +100,9 @@ def test_deflection_and_roll_under_one_wheel_load_match_dense_solve(span_fractio
     assert phi[0] == pytest.approx(phi_ref, rel=0.03)
     head = rail.head_lateral_m([x_load])[0]
     assert head == pytest.approx(v_ref - (h - P.rail_centroid_height_m) * phi_ref, rel=0.03)
-    # equilibrium of the whole rail: vertical, lateral, and moments about the base line
-    assert rail.seat_load_N.sum() == pytest.approx(V, rel=1e-4)   # the regularising 1 N/m springs carry the rest
+    # equilibrium of the whole rail: vertical (wheel load + self-weight), lateral, and moments about the base line
+    weight_N = Q_N_M * SPACING * N_SLEEPERS                      # every fastening's tributary span
+    assert rail.seat_load_N.sum() == pytest.approx(V + weight_N, rel=1e-4)   # the regularising 1 N/m springs carry the rest
     assert -rail.lateral_force_N.sum() == pytest.approx(L, rel=1e-4)   # the regularising 1 N/m springs carry the rest
     assert rail.roll_moment_Nm.sum() == pytest.approx(L * h + V * e, rel=1e-4)   # the regularising 1 N/m springs carry the rest
 
@@ -106,13 +130,18 @@ def _rolls(params, lv_ratio, x_load, V=100.0e3):
     return bool((rail.failure_mode == 3).any()), rail
 
 
+@pytest.mark.parametrize("mass_kg_m", [0.0, 60.21])
 @pytest.mark.parametrize("span_fraction", [0.0, 0.5])
-def test_rollover_onset_at_classical_criterion_for_unclamped_rail(span_fraction):
-    """No clips (toe load and clip stiffness 0): only the vertical wheel load holds the rail upright, and it
-    rolls about its base edge once L/V > (b/2)/h (b = 150 mm foot, h = 172 - 14 = 158 mm load line): 0.475."""
-    p = dataclasses.replace(P, fastening_toe_load_N=0.0, fastening_clip_stiffness_N_m=0.0)
-    x_load = X_NODES[20] + span_fraction * SPACING
-    criterion = (p.rail_foot_width_m / 2) / p.lateral_load_height_m
+def test_rollover_onset_at_classical_criterion_for_unclamped_rail(span_fraction, mass_kg_m):
+    """No clips (toe load and clip stiffness 0): only the vertical load holds the rail upright, and it rolls
+    about its base edge once L h_L > (V + W) b/2 (b = 150 mm foot, h = 172 - 14 = 158 mm load line, W the
+    weight of the stretch that rolls with it, the solved window): for a weightless rail the classical
+    L/V > (b/2)/h = 0.475."""
+    p = dataclasses.replace(P, fastening_toe_load_N=0.0, fastening_clip_stiffness_N_m=0.0,
+                            rail_mass_per_length_kg_m=mass_kg_m)
+    x_load, V = X_NODES[20] + span_fraction * SPACING, 100.0e3
+    W = _window_weight_N(RailBeam(p, X_NODES), x_load) * mass_kg_m / 60.21
+    criterion = (1.0 + W / V) * (p.rail_foot_width_m / 2) / p.lateral_load_height_m
     lo, hi = 0.2, 1.0
     assert not _rolls(p, lo, x_load)[0] and _rolls(p, hi, x_load)[0]
     for _ in range(40):
@@ -149,7 +178,8 @@ def test_failed_fastening_carries_nothing_afterwards():
         assert np.all(arr[failed] == 0.0)
     # the bare seats under the released rail carry what the intact fastenings do not (compression only)
     assert np.all(rail.released_seat_N[~failed] == 0.0) and np.all(rail.released_seat_N >= 0.0)
-    assert (rail.seat_load_N.sum() + rail.released_seat_N.sum()) == pytest.approx(50.0e3, rel=1e-4)
+    weight_N = Q_N_M * SPACING * rail.x_m.size
+    assert (rail.seat_load_N.sum() + rail.released_seat_N.sum()) == pytest.approx(50.0e3 + weight_N, rel=1e-4)
     assert -(rail.lateral_force_N.sum() + rail.released_friction_N.sum()) == pytest.approx(-5.0e3, rel=1e-3)
     assert np.all(np.abs(rail.released_friction_N) <= P.fastening_seat_friction * rail.released_seat_N + 1e-6)
     # released but upright and on its seats, it is still there for the wheel (the seats carry it)
@@ -167,10 +197,10 @@ def _released(params, backend="auto"):
     return rail
 
 
-def dense_compression_only(p, x_load, V, sub=12):
-    """w at every fastening of a free rail on compression-only supports k_z (no clip, no toe load) under a
-    vertical load V: a fine-mesh dense model of its own, with its own lift-off iteration (Hetenyi's beam on a
-    tensionless discrete foundation)."""
+def dense_compression_only(p, x_load, V, sub=12, q=Q_N_M):
+    """w at every fastening of a free rail on compression-only supports k_z (no clip, no toe load) under its
+    self-weight q and a vertical load V: a fine-mesh dense model of its own, with its own lift-off iteration
+    (Hetenyi's beam on a tensionless discrete foundation)."""
     h = SPACING / sub
     n = (N_SLEEPERS - 1) * sub + 1
     x = X_NODES[0] + h * np.arange(n)
@@ -178,8 +208,8 @@ def dense_compression_only(p, x_load, V, sub=12):
     ke = _hermite_k(p.rail_E_Pa * p.rail_Iy_m4, h)
     for i in range(n - 1):
         K[2 * i:2 * i + 4, 2 * i:2 * i + 4] += ke
-    f = np.zeros(2 * n)
-    f[2 * int(round((x_load - x[0]) / h))] = -V
+    f = _weight_loads(n, h, 2, q)
+    f[2 * int(round((x_load - x[0]) / h))] -= V
     sup = np.arange(0, n, sub)
     contact = np.ones(sup.size, dtype=bool)
     for _ in range(100):
@@ -198,8 +228,10 @@ def dense_compression_only(p, x_load, V, sub=12):
 @pytest.mark.parametrize("backend", ["numpy", "c"])
 @pytest.mark.parametrize("span_fraction", [0.0, 0.5])
 def test_released_rail_rests_on_compression_only_seats(span_fraction, backend):
-    """Every fastening failed: a vertical wheel load is carried by the bare seats in compression only (the
-    rail lifts freely beyond Hetenyi's first zero, about 3 pi / (4 beta) = 1.7 m), none by the fastenings."""
+    """Every fastening failed: a vertical wheel load and the rail's weight are carried by the bare seats in
+    compression only (the rail lifts beyond Hetenyi's first zero, about 3 pi / (4 beta) = 1.7 m, by a
+    fraction of a millimetre, and its weight brings it back onto its seats further on), none by the
+    fastenings."""
     rail = _released(P, backend)
     x_load, V = X_NODES[20] + span_fraction * SPACING, 100.0e3
     loads = RailLoads([x_load], [0.0], [V], [0.0], [P.lateral_load_height_m])
@@ -210,8 +242,12 @@ def test_released_rail_rests_on_compression_only_seats(span_fraction, backend):
     np.testing.assert_array_equal(~rail.lifted[lo:hi], contact[lo:hi])
     seat_ref = np.where(contact, -P.fastening_kz_N_m * w_ref, 0.0)
     np.testing.assert_allclose(rail.released_seat_N, seat_ref, atol=0.01 * V)
-    np.testing.assert_allclose(rail.w_m[lo:hi], w_ref[lo:hi], rtol=0.03, atol=1e-6)
-    assert rail.released_seat_N.sum() == pytest.approx(V, rel=1e-4) and np.all(rail.released_seat_N >= 0.0)
+    # within 1 % of the peak deflection: the window's free ends (the rail beyond them neither lifted nor
+    # bending) are where the lifted stretch's few micrometres differ from the whole rail's
+    np.testing.assert_allclose(rail.w_m[lo:hi], w_ref[lo:hi], rtol=0.03, atol=0.01 * np.abs(w_ref).max())
+    assert rail.released_seat_N.sum() == pytest.approx(V + Q_N_M * SPACING * N_SLEEPERS, rel=1e-4)
+    assert np.all(rail.released_seat_N >= 0.0)
+    assert np.all(~rail.lifted[:lo]) and np.all(~rail.lifted[hi:]) and 0.0 < rail.w_m.max() < 1e-3
     for arr in (rail.seat_load_N, rail.pad_force_N, rail.lateral_force_N, rail.roll_moment_Nm):
         assert np.all(arr == 0.0)                  # the failed fastenings themselves carry nothing
 
@@ -231,33 +267,65 @@ def _onset(pred, lo, hi):
 
 
 @pytest.mark.parametrize("backend", ["numpy", "c"])
-def test_released_rail_rolls_over_at_classical_criterion(backend):
-    """A released rail is held upright only by its seats: it rolls about the base edge once L/V > (b/2)/h_L
-    (b = 150 mm, h_L = 158 mm: 0.475), with the foot friction (mu_seat = 1, above the criterion) holding."""
-    p = dataclasses.replace(P, fastening_seat_friction=1.0)
-    x_load = X_NODES[20] + 0.3
-    criterion = (p.rail_foot_width_m / 2) / p.lateral_load_height_m
-    rolled = lambda r: abs(_released_response(p, r, x_load, backend).phi_rad[20]) > p.fastening_roll_failure_rad
+@pytest.mark.parametrize("mass_kg_m", [0.0, 60.21])
+def test_released_rail_rolls_over_at_classical_criterion(backend, mass_kg_m):
+    """A released rail is held upright only by its seats: it rolls about the base edge once the moment about
+    it, L h_L, exceeds what the seats' compression holds, (V + W) b/2, W the weight of the stretch that rolls
+    with the section (the solved window; b = 150 mm, h_L = 158 mm): for a weightless rail the classical
+    L/V > (b/2)/h_L = 0.475; with the foot friction (mu_seat = 1, above the criterion) holding."""
+    p = dataclasses.replace(P, fastening_seat_friction=1.0, rail_mass_per_length_kg_m=mass_kg_m)
+    x_load, V = X_NODES[20] + 0.3, 100.0e3
+    W = _window_weight_N(_released(p), x_load) * mass_kg_m / 60.21
+    criterion = (1.0 + W / V) * (p.rail_foot_width_m / 2) / p.lateral_load_height_m
+    rolled = lambda r: abs(_released_response(p, r, x_load, backend).phi_rad[20]) > p.rail_tip_angle_rad
     assert _onset(rolled, 0.2, 0.9) == pytest.approx(criterion, rel=0.05)
     below = _released_response(p, 0.95 * criterion, x_load, backend)
     assert below.converged and not (below.slip_sign != 0).all()
     # moments about the base line: the seats' roll moments balance L h_L below the onset
-    assert below.released_roll_moment_Nm.sum() == pytest.approx(0.95 * criterion * 100.0e3 * p.lateral_load_height_m,
+    assert below.released_roll_moment_Nm.sum() == pytest.approx(0.95 * criterion * V * p.lateral_load_height_m,
                                                                 rel=1e-3)
     assert np.all(np.abs(below.released_roll_moment_Nm) <= below.released_seat_N * p.rail_foot_width_m / 2 + 1e-6)
 
 
 @pytest.mark.parametrize("backend", ["numpy", "c"])
-def test_released_rail_slides_at_seat_friction(backend):
-    """mu_seat = 0.3, below the rollover ratio: the released rail slides sideways once L > mu_seat V."""
-    p = dataclasses.replace(P, fastening_seat_friction=0.3)
-    x_load = X_NODES[20]
+@pytest.mark.parametrize("mass_kg_m", [0.0, 60.21])
+def test_released_rail_slides_at_seat_friction(backend, mass_kg_m):
+    """mu_seat = 0.3, below the rollover ratio: the released rail slides sideways once L > mu_seat (V + W),
+    the friction of every seat of the solved stretch (W its weight)."""
+    p = dataclasses.replace(P, fastening_seat_friction=0.3, rail_mass_per_length_kg_m=mass_kg_m)
+    x_load, V = X_NODES[20], 100.0e3
+    W = _window_weight_N(_released(p), x_load) * mass_kg_m / 60.21
     slides = lambda r: abs(_released_response(p, r, x_load, backend).v_m[20]) > 0.01
-    assert _onset(slides, 0.1, 0.45) == pytest.approx(0.3, rel=0.05)
+    assert _onset(slides, 0.1, 0.45) == pytest.approx(0.3 * (1.0 + W / V), rel=0.05)
     below = _released_response(p, 0.28, x_load, backend)
     assert below.converged and abs(below.v_m[20]) < 2e-3
-    assert -below.released_friction_N.sum() == pytest.approx(0.28 * 100.0e3, rel=1e-3)
+    assert -below.released_friction_N.sum() == pytest.approx(0.28 * V, rel=1e-3)
     assert np.all(np.abs(below.released_friction_N) <= 0.3 * below.released_seat_N + 1e-6)
+
+
+@pytest.mark.parametrize("backend", ["numpy", "c"])
+@pytest.mark.parametrize("released", [False, True])
+def test_rail_under_its_self_weight_alone_settles_uniformly(backend, released):
+    """Self-weight only (q = 60.21 kg/m x 9.81 m/s^2), the rail continuing beyond its ends: every seat carries
+    q p, the rail settles by q p / k_z, the seats sum to q times the rail's length (n fastenings' spans) and
+    between two fastenings it sags as a fixed-fixed span, q x^2 (p - x)^2 / (24 EI), all within 1e-6;
+    nothing lifts, rolls or slides. Solved (a zero load in the window) or untouched (no load at all)."""
+    qp, kz, EI = Q_N_M * SPACING, P.fastening_kz_N_m, P.rail_E_Pa * P.rail_Iy_m4
+    for loads in (RailLoads([X_NODES[20] + 0.1], 0.0, 0.0), RailLoads(np.zeros(0), 0.0, 0.0)):
+        rail = _released(P, backend) if released else RailBeam(P, X_NODES, backend=backend)
+        rail.solve(loads)
+        seat = rail.released_seat_N if released else rail.seat_load_N
+        np.testing.assert_allclose(seat, qp, rtol=1e-6)
+        assert seat.sum() == pytest.approx(Q_N_M * SPACING * N_SLEEPERS, rel=1e-6)
+        np.testing.assert_allclose(rail.w_m, -qp / kz, rtol=1e-6)
+        if not released:
+            np.testing.assert_allclose(rail.pad_force_N, P.fastening_toe_load_N + qp, rtol=1e-6)
+        assert not rail.lifted.any() and not rail.failed[~rail.failed].any() and rail.converged
+        x = X_NODES[20] + np.array([0.0, 0.15, 0.3])
+        a = x - X_NODES[20]
+        w, v, phi = rail.displacement_at(x)
+        np.testing.assert_allclose(w, -qp / kz - Q_N_M * a ** 2 * (SPACING - a) ** 2 / (24 * EI), rtol=1e-6)
+        assert np.all(np.abs(v) < 1e-12) and np.all(np.abs(phi) < 1e-12)
 
 
 def _pose_after(loads_lat_N, loads_ver_N, mu=0.5):
@@ -271,22 +339,31 @@ def _pose_after(loads_lat_N, loads_ver_N, mu=0.5):
     return ts, rail, x_k
 
 
-def test_released_rail_is_present_while_seated_and_absent_when_rolled_lifted_slid_or_run_under():
-    """rail_pose's presence flag for a released rail: present under a wheel that it carries (upright, on its
-    seats); absent once it rolls over (L/V above (b/2)/h_L), lifts off (an upward load), slides off its
-    seats (L above mu_seat V) or has been run under (mode 4)."""
-    crit = (P.rail_foot_width_m / 2) / P.lateral_load_height_m
-    ts, rail, x = _pose_after(-0.3 * 100e3, 100e3)
+def test_released_rail_is_present_where_it_is_and_absent_when_rolled_slid_thrown_or_run_under():
+    """rail_pose's presence flag for a released rail: present under a wheel that it carries, and present where
+    it has lifted a little (its weight holds it near its seats; the pose carries the lift) or tilted below the
+    tip angle; absent once it rolls over (L h_L above (V + W) b/2: no bounded roll), slides off its seats
+    (L above mu_seat (V + W)), is thrown off them (an upward load beyond the weight W of the solved stretch)
+    or has been run under (mode 4)."""
+    V = 100e3
+    ts, rail, x = _pose_after(-0.3 * V, V)
     assert ts.rail_pose([x], [1])[3][0] and not rail.guides_at([x])[0]
-    ts, rail, x = _pose_after(-1.05 * crit * 100e3, 100e3, mu=1.0)            # rolls about its base edge
+    W = _window_weight_N(rail, x)
+    crit = (1.0 + W / V) * (P.rail_foot_width_m / 2) / P.lateral_load_height_m
+    ts, rail, x = _pose_after(-1.05 * crit * V, V, mu=1.0)                     # rolls about its base edge
     roll = ts.rail_pose([x], [1])[2][0]
-    assert abs(roll) > P.fastening_roll_failure_rad and not ts.rail_pose([x], [1])[3][0]
-    ts, rail, x = _pose_after(0.0, -10e3)                                      # pulled up: off both seats
-    assert rail.lifted[20] and rail.lifted[21] and not ts.rail_pose([x], [1])[3][0]
-    ts, rail, x = _pose_after(-0.45 * 100e3, 100e3, mu=0.3)                   # slides off its seats
+    assert abs(roll) > P.rail_tip_angle_rad and not ts.rail_pose([x], [1])[3][0]
+    ts, rail, x = _pose_after(-0.95 * crit * V, V, mu=1.0)                     # tilted, still on its seats
+    assert ts.rail_pose([x], [1])[3][0]
+    ts, rail, x = _pose_after(0.0, -0.5 * W)                                   # pulled up: its weight holds it
+    lat, ver, roll, present = ts.rail_pose([x], [1])
+    assert rail.lifted[20] and rail.lifted[21] and 0.0 < ver[0] < 1e-3 and present[0]
+    ts, rail, x = _pose_after(0.0, -1.5 * W)                                   # thrown off its seats
+    assert ts.rail_pose([x], [1])[1][0] > P.rail_height_m and not ts.rail_pose([x], [1])[3][0]
+    ts, rail, x = _pose_after(-0.45 * V, V, mu=0.3)                           # slides off its seats
     assert abs(rail.v_m[20]) > rail.half_b and not ts.rail_pose([x], [1])[3][0]
-    ts, rail, x = _pose_after(-0.1 * 100e3, 100e3)
-    ts.update_rails([x, x + 3.0], [1, 1], [-10e3, -10e3], [100e3, 100e3])     # a bogie's two wheels
+    ts, rail, x = _pose_after(-0.1 * V, V)
+    ts.update_rails([x, x + 3.0], [1, 1], [-10e3, -10e3], [V, V])             # a bogie's two wheels
     assert ts.rail_pose([x, x + 3.0], [1, 1])[3].all()
     rail.fail_span([x])                                                       # R1: a wheelset ran under it
     assert not ts.rail_pose([x], [1])[3][0] and ts.rail_pose([x + 3.0], [1])[3][0]

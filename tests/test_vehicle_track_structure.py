@@ -134,12 +134,25 @@ def tangent_run():
     return m, np.array(rows), np.array(wx), outs
 
 
+def _strikes_with_force(m, wheels=range(4)):
+    """Per front wheel: the distinct sleepers struck with a force (first touch of each, in time order); a
+    grazing touch whose normal force stays 0 (receding at first touch, Flores law clipped at 0) strikes nothing."""
+    ts = m.contact.ts
+    recs = [r for r in ts.impacts + list(ts._open.values()) if r.peak_normal_N > 0.0]
+    out = {}
+    for w in wheels:
+        first = {}
+        for r in sorted((r for r in recs if r.wheel == w), key=lambda r: r.t_start_s):
+            first.setdefault(r.sleeper, r.t_start_s)
+        out[w] = sorted(first.items(), key=lambda kv: kv[1])
+    return out
+
+
 def test_sleeper_strikes_lock_to_the_sleeper_grid_at_v_over_p(tangent_run):
-    from derailed_tangent import strikes
     m, rows, wx, _outs = tangent_run
     p = m.contact.option.params
     t = rows[:, 0]
-    for wheel, seq in strikes(m).items():
+    for wheel, seq in _strikes_with_force(m).items():
         assert len(seq) >= 10, f"wheel {wheel + 1}: {len(seq)} sleepers struck"
         ks = np.array([k for k, _ in seq])
         ts = np.array([tt for _, tt in seq])

@@ -6,7 +6,8 @@ With the switch on, `TrackCoupling` stands in for the wheel–rail contact objec
 
 - at every RK4 stage (`evaluate`) it calls the wheel–rail contact with each rail where it is (the rail pose
   of the last rail solve: both heads' lateral and the pair's mean vertical displacement under the wheelset;
-  a rail that no longer guides there is removed from the rail-side and part contacts), then adds to each
+  a rail that is absent there, rolled over, slid or thrown off its seats or run under, is removed from the
+  running, rail-side and part contacts), then adds to each
   wheelset the forces of its two wheels on sleepers and ballast from `TrackStructure.evaluate` (C1);
 - once per internal step (`accept`) it commits the sleeper-impact memory at the accepted state and feeds
   the wheel–rail forces, through a first-order lag of `track.rail_lag_time`, to the rails, which it solves
@@ -221,10 +222,10 @@ class TrackCoupling:
     def _set_rail_pose(self, lat, ver, roll, guides):
         """Rail heads under the wheelsets (4,2 each: left, right) and the contacts that see them there."""
         self.rail_guides = np.asarray(guides, dtype=bool).reshape(-1, 2)
-        # a rail that does not guide (failed fastening in the span, rolled beyond the roll limit) has no
-        # meaningful quasi-static pose (only the solver's regularising springs hold it): it is absent for the
-        # wheel-rail contact (no running, rail-side or part contact with it; WheelRailContact "Rail absent")
-        # and the pair's shift is that of the rail that still guides
+        # a rail that is absent (RailBeam.present_at: rolled over, slid or thrown off its seats, run under)
+        # has no bounded quasi-static pose (only the solver's regularising springs hold it): it is absent for
+        # the wheel-rail contact (no running, rail-side or part contact with it; WheelRailContact "Rail
+        # absent") and the pair's shift is that of the rail that is present
         sh = np.stack([lat, ver], axis=-1).reshape(-1, 2, 2)
         sh = np.where(self.rail_guides[:, :, None], sh, sh[:, ::-1, :] * self.rail_guides[:, ::-1, None])
         self.rail_shift_m = np.where(self.rail_guides[:, :, None] | self.rail_guides[:, ::-1, None], sh, 0.0)
@@ -408,7 +409,8 @@ def _shifted_contact(coupling, kin, shift, patched):
     the mean lateral and vertical displacement of its two rail heads (one call for all wheelsets); a wheelset
     low enough for the rail-side or part contacts (which see each rail's own lateral position, a
     non-guiding rail absent) is evaluated again alone against its patched rails and replaces its share; a
-    non-guiding rail is absent for the running contact of every wheelset."""
+    non-guiding rail is absent for the running contact of every wheelset. The contact's step diagnostics
+    (out-of-domain count, largest unresisted overlap) are those of the evaluations whose results are kept."""
     from .contact.model import ContactResult
     inner = coupling.inner
     n = shift.shape[0]
@@ -416,10 +418,17 @@ def _shifted_contact(coupling, kin, shift, patched):
     cols = [c if c.size == n else np.full(n, c[0]) for c in cols]
     cols[0] = cols[0] - 0.5 * (shift[:, 0, 0] + shift[:, 1, 0])     # the pair's mean lateral shift
     cols[1] = cols[1] - 0.5 * (shift[:, 0, 1] + shift[:, 1, 1])     # and vertical shift
+    acc = inner._acc[:2].copy()
     res = inner.evaluate(type(kin)(*cols), coupling.rail_guides)
     low = coupling.near_rail_sides(cols[1], cols[2])
     if not low.any():
         return res
+    # the diagnostics (out-of-domain count, unresisted overlap) of the call above count only the wheelsets
+    # it answers for; a low wheelset's are those of its own evaluation below, whose result replaces its share
+    keep = ~low
+    inner._acc[0] = acc[0] + float(np.count_nonzero(np.asarray(res.out_of_domain).reshape(n, 2)[keep]))
+    inner._acc[1] = max(acc[1], float(np.asarray(res.overlap_m).reshape(n, 2)[keep].max(initial=0.0)),
+                        float(np.asarray(res.part_overlap_m).reshape(n)[keep].max(initial=0.0)))
     join, size = _join_index(n)
     buf = res._buf
     deepest = float(inner._acc[2])

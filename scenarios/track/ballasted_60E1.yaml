@@ -25,6 +25,7 @@ parameters:
   rail.height: {value: 0.172, unit: m, source: "60E1, EN 13674-1: height 172.0 mm", range: [0.172, 0.172]}
   rail.foot_width: {value: 0.150, unit: m, source: "60E1, EN 13674-1: foot width 150.0 mm", range: [0.150, 0.150]}
   rail.head_width: {value: 0.072, unit: m, source: "60E1, EN 13674-1: head width 72.0 mm", range: [0.072, 0.072]}
+  rail.mass_per_length: {value: 60.21, unit: kg/m, source: "60E1, EN 13674-1: linear mass 60.21 kg/m (self-weight q = m g = 590.7 N/m on each rail's vertical solve)", range: [60.21, 60.21]}
   rail.centroid_height: {value: 0.0809, unit: m, source: "60E1, EN 13674-1: neutral axis 80.9 mm above the foot", range: [0.0809, 0.0809]}
   rail.Iy: {value: 3038.3e-8, unit: m^4, source: "60E1, EN 13674-1: second moment of area about the horizontal axis 3038.3 cm^4 (vertical bending)", range: [3038.3e-8, 3038.3e-8]}
   rail.Iz: {value: 512.3e-8, unit: m^4, source: "60E1, EN 13674-1: second moment of area about the vertical axis 512.3 cm^4 (lateral bending)", range: [512.3e-8, 512.3e-8]}

@@ -19,6 +19,8 @@ import yaml
 
 __all__ = ["TrackStructureParameters", "TrackParameterError", "load_track_structure", "PARAMETER_TABLE"]
 
+GRAVITY_M_S2 = 9.81      # the vehicle model's default gravity (VehicleModel gravity_m_s2)
+
 
 class TrackParameterError(ValueError):
     """A track-structure parameter is missing, malformed or out of range; the message names it and the file."""
@@ -45,6 +47,7 @@ PARAMETER_TABLE: dict[str, tuple[str, str]] = {
     "rail.height": ("rail_height_m", "m"),
     "rail.foot_width": ("rail_foot_width_m", "m"),
     "rail.head_width": ("rail_head_width_m", "m"),
+    "rail.mass_per_length": ("rail_mass_per_length_kg_m", "kg/m"),
     "rail.centroid_height": ("rail_centroid_height_m", "m"),
     "rail.Iy": ("rail_Iy_m4", "m^4"),
     "rail.Iz": ("rail_Iz_m4", "m^4"),
@@ -92,6 +95,7 @@ class TrackStructureParameters:
     rail_height_m: float = 0.172
     rail_foot_width_m: float = 0.150
     rail_head_width_m: float = 0.072
+    rail_mass_per_length_kg_m: float = 60.21
     rail_centroid_height_m: float = 0.0809
     rail_Iy_m4: float = 3038.3e-8
     rail_Iz_m4: float = 512.3e-8
@@ -134,6 +138,17 @@ class TrackStructureParameters:
         return self.rail_height_m - self.rail_lateral_load_depth_m
 
     @property
+    def rail_weight_N_m(self) -> float:
+        """Self-weight of the rail per length, q = m g (g of the vehicle model's default, 9.81 m/s^2)."""
+        return self.rail_mass_per_length_kg_m * GRAVITY_M_S2
+
+    @property
+    def rail_tip_angle_rad(self) -> float:
+        """Roll at which a rail pivoting on its foot edge has its centroid over that edge, atan((b/2)/h_c):
+        beyond it the section's own weight rolls it further (no equilibrium on the edge)."""
+        return math.atan2(0.5 * self.rail_foot_width_m, self.rail_centroid_height_m)
+
+    @property
     def fastening_roll_stiffness_Nm_rad(self) -> float:
         """Roll stiffness of one fastening: the pad as a uniform bed under the foot, k_pad b^2/12."""
         return self.pad_stiffness_N_m * self.rail_foot_width_m ** 2 / 12.0
@@ -141,7 +156,7 @@ class TrackStructureParameters:
     def validate(self, where: str = "TrackStructureParameters") -> "TrackStructureParameters":
         nonneg = ("sleeper_first_x_m", "ballast_k_c", "ballast_crib_depth_m", "fastening_toe_load_N",
                   "rail_lateral_load_depth_m", "impact_friction", "ballast_wheel_friction", "fastening_seat_friction",
-                  "fastening_clip_stiffness_N_m")
+                  "fastening_clip_stiffness_N_m", "rail_mass_per_length_kg_m")
         positive = [f.name for f in dataclasses.fields(self) if f.name not in nonneg]
         for name in positive:
             v = getattr(self, name)

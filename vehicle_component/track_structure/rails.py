@@ -86,6 +86,43 @@ def _ff_shaft(x, a, L, GJ):
     return np.where(x <= a, (L - a) * x, a * (L - x)) / (GJ * L)
 
 
+def _band_matvec(ab, x):
+    """A x for the symmetric matrix A in upper banded storage ab (solveh_banded's layout)."""
+    bw = ab.shape[0] - 1
+    y = ab[bw] * x
+    for k in range(1, bw + 1):
+        a = ab[bw - k, k:]
+        y[:-k] += a * x[k:]
+        y[k:] += a * x[:-k]
+    return y
+
+
+def _line_search(band, f, u, d, hc, laws, bisections=50):
+    """Step length t in (0, 1] minimising the lateral-roll energy (Eq. E) along u + t d:
+    E = u K0 u / 2 - f u + sum psi(phi; k_phi, cap) + sum psi(v + h_c phi; k_f, cap_f), psi the capped
+    elastic (Huber) potential whose derivative is clip(k x, -cap, cap), K0 the band (beam, torsion, intact
+    k_y, regularisation). dE/dt is nondecreasing: t = 1 if it is <= 0 there, else bisection on its root."""
+    k_phi, cap, k_f, cap_f = laws
+    if np.abs(d).max(initial=0.0) <= 1e-12 * np.abs(u).max(initial=0.0):
+        return 1.0                                   # a round-off step: u solves the active set already
+    a0 = float(d @ (_band_matvec(band, u) - f))
+    a1 = float(d @ _band_matvec(band, d))
+    phi, dphi = u[2::3], d[2::3]
+    vf, dvf = u[0::3] + hc * phi, d[0::3] + hc * dphi
+
+    def slope(t):
+        return (a0 + t * a1 + float(np.clip(k_phi * (phi + t * dphi), -cap, cap) @ dphi)
+                + float(np.clip(k_f * (vf + t * dvf), -cap_f, cap_f) @ dvf))
+
+    if slope(1.0) <= 1e-9 * (abs(a0) + abs(a1)):      # at the step's end, to round-off
+        return 1.0
+    lo, hi = 0.0, 1.0
+    for _ in range(bisections):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if slope(mid) > 0.0 else (mid, hi)
+    return 0.5 * (lo + hi)
+
+
 class RailBeam:
     """One rail over fastenings at x_nodes (equally spaced by the sleeper spacing)."""
 
@@ -106,6 +143,9 @@ class RailBeam:
         self.half_b = 0.5 * p.rail_foot_width_m
         self.k_phi = p.fastening_roll_stiffness_Nm_rad
         self.w_lift = p.fastening_toe_load_N / p.fastening_kz_N_m
+        self.q_N_m = p.rail_weight_N_m
+        # the undisturbed rail under its own weight: every seat carries q p (Eq. W)
+        self.w_weight_m = -self.q_N_m * self.L_m / (p.fastening_kz_N_m + K_REG)
         self.failed = np.zeros(n, dtype=bool)
         self.failure_mode = np.zeros(n, dtype=np.int8)     # 0 intact, 1 lateral, 2 uplift, 3 roll, 4 run under
         self._bands = {}
@@ -114,26 +154,28 @@ class RailBeam:
             raise RuntimeError("RailBeam backend 'c': the compiled kernel (tkernel.c) could not be built or loaded.")
         self._c_solve = None if fns is None else fns[2]
         self._c_pose = None if fns is None else fns[3]
-        self._rq = np.array([self.x_m[0], self.L_m, float(n), self.EIy, self.EIz, self.GJ, self.h_c])
+        self._rq = np.array([self.x_m[0], self.L_m, float(n), self.EIy, self.EIz, self.GJ, self.h_c, self.q_N_m])
         self.backend = "numpy" if self._c_solve is None else "c"
         self._rp = np.array([self.EIy, self.EIz, self.GJ, self.L_m, p.fastening_kz_N_m, p.fastening_ky_N_m,
                              p.fastening_clip_stiffness_N_m, p.fastening_toe_load_N, self.w_lift, self.k_phi,
                              self.half_b, self.h_c, K_REG, float(_MAX_ACTIVE_SET),
-                             p.fastening_seat_friction])
+                             p.fastening_seat_friction, self.q_N_m * self.L_m])
         self.reset_solution()
 
     def reset_solution(self):
         n = self.x_m.size
         self._node = np.zeros((5, n))            # w, w', v, v', φ (rows are the views below)
         self.w_m, self.tw, self.v_m, self.tv, self.phi_rad = self._node
+        self.w_m[:] = self.w_weight_m            # away from the loads: the rail settled under its own weight
         self.lifted = np.zeros(n, dtype=bool)
         self.yield_sign = np.zeros(n, dtype=np.int8)
-        self.pad_force_N = np.where(self.failed, 0.0, self.p.fastening_toe_load_N)   # unloaded: the toe load
-        self.seat_load_N = np.zeros(n)
+        weight_seat_N = -self.p.fastening_kz_N_m * self.w_weight_m
+        self.pad_force_N = np.where(self.failed, 0.0, self.p.fastening_toe_load_N + weight_seat_N)
+        self.seat_load_N = np.where(self.failed, 0.0, weight_seat_N)
         self.lateral_force_N = np.zeros(n)
         self.roll_moment_Nm = np.zeros(n)
         # the bare seat under a released rail (failed fastening): its own forces on the rail
-        self.released_seat_N = np.zeros(n)
+        self.released_seat_N = np.where(self.failed, weight_seat_N, 0.0)
         self.released_friction_N = np.zeros(n)
         self.released_roll_moment_Nm = np.zeros(n)
         self.slip_sign = np.zeros(n, dtype=np.int8)
@@ -242,6 +284,7 @@ class RailBeam:
         f = np.zeros(nd)
         N = _hermite(s, self.L_m)                               # (q,4)
         np.add.at(f, 2 * e[:, None] + np.arange(4)[None, :], -loads.vertical_N[:, None] * N)
+        f[0::2] -= self.q_N_m * self.L_m                       # self-weight, Eq. W
         band = self._band("v", m, lambda: self._vertical_band(m))
         w_off = np.where(ok, self.w_lift, 0.0)                  # lift-off point: toe load, or 0 on a bare seat
         k_off = np.where(ok, p.fastening_clip_stiffness_N_m, 0.0)
@@ -284,7 +327,9 @@ class RailBeam:
 
     def _solve_lateral_roll(self, loads, lo, hi):
         """Lateral-roll active set: roll moment capped at (pad or seat compression) b/2 (Eq. roll cap); on a
-        released rail the foot's lateral spring k_y is capped at the seat friction mu_seat N (Coulomb)."""
+        released rail the foot's lateral spring k_y is capped at the seat friction mu_seat N (Coulomb).
+        Each active-set solve is a Newton step of the convex energy (Eq. E), taken with an exact line search
+        (`_line_search`), so that the active set settles even where many seats carry little (self-weight)."""
         p = self.p
         m = hi - lo
         ok = ~self.failed[lo:hi]
@@ -295,10 +340,12 @@ class RailBeam:
         seat_N = self.released_seat_N[lo:hi]
         cap = np.where(ok, self.pad_force_N[lo:hi], seat_N) * self.half_b
         cap_f = np.where(ok, 0.0, p.fastening_seat_friction * seat_N)
+        k_f = np.where(ok, 0.0, p.fastening_ky_N_m)                 # the bare seat's capped foot spring
         ysign, slip = np.zeros(m), np.zeros(m)
+        u = np.zeros(3 * m)
         for _ in range(_MAX_ACTIVE_SET):
             kphi = np.where(ysign == 0, self.k_phi, 0.0)
-            kf = np.where(~ok & (slip == 0), p.fastening_ky_N_m, 0.0)   # sticking bare seat
+            kf = np.where(slip == 0, k_f, 0.0)                      # sticking bare seat
             ab = band.copy()
             ab[5, 2::3] += kphi + kf * hc * hc
             ab[5, 0::3] += kf
@@ -306,18 +353,21 @@ class RailBeam:
             rhs = f.copy()
             rhs[2::3] -= ysign * cap + slip * cap_f * hc     # at a cap: the moment / friction on the rail
             rhs[0::3] -= slip * cap_f
-            u = solveh_banded(ab, rhs)
+            step = solveh_banded(ab, rhs) - u
+            t = _line_search(band, f, u, step, hc, (self.k_phi, cap, k_f, cap_f))
+            u = u + step if t == 1.0 else u + t * step
             phi = u[2::3]
-            f_el = p.fastening_ky_N_m * (u[0::3] + hc * phi)
+            f_el = k_f * (u[0::3] + hc * phi)
             m_el = self.k_phi * phi
             # holonomic laws M = clip(k_φ φ, ±cap), F = clip(k_y v_f, ±mu N): capped where the elastic one exceeds
             new = np.where(np.abs(m_el) > cap, np.sign(m_el), 0.0)
             new_slip = np.where(~ok & (np.abs(f_el) > cap_f), np.sign(f_el), 0.0)
-            if np.array_equal(new, ysign) and np.array_equal(new_slip, slip):
+            if t == 1.0 and np.array_equal(new, ysign) and np.array_equal(new_slip, slip):
                 break
             ysign, slip = new, new_slip
         else:
             self.converged = False
+            kphi = np.where(ysign == 0, self.k_phi, 0.0)
         self.v_m[lo:hi], self.tv[lo:hi], self.phi_rad[lo:hi] = u[0::3], u[1::3], phi
         self.yield_sign[lo:hi] = ysign.astype(np.int8)
         self.slip_sign[lo:hi] = slip.astype(np.int8)
@@ -355,6 +405,8 @@ class RailBeam:
         w = N[:, 0] * self.w_m[e] + N[:, 1] * self.tw[e] + N[:, 2] * self.w_m[e + 1] + N[:, 3] * self.tw[e + 1]
         v = N[:, 0] * self.v_m[e] + N[:, 1] * self.tv[e] + N[:, 2] * self.v_m[e + 1] + N[:, 3] * self.tv[e + 1]
         phi = (1 - s) * self.phi_rad[e] + s * self.phi_rad[e + 1]
+        xs = s * self.L_m
+        w = w - self.q_N_m * xs**2 * (self.L_m - xs) ** 2 / (24.0 * self.EIy)      # Eq. W, within the span
         ld = self.loads
         if ld.x_m.size:
             el = np.clip(((ld.x_m - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)
@@ -393,14 +445,17 @@ class RailBeam:
         e = np.clip(((x - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)
         return ~(self.failed[e] | self.failed[e + 1])
 
-    def present_at(self, x_m, v_m, phi_rad):
-        """True where the rail is there for a wheel at x (its centroid lateral v and roll φ at x): upright
-        (|φ| <= the roll failure angle) and either held by its fastenings (guides_at) or, released, still
-        on its seats: not lifted off both seats of the span, its foot within half its width of the seat
-        (v + h_c φ, Eq. foot), and not run under (failure mode 4)."""
+    def present_at(self, x_m, w_m, v_m, phi_rad):
+        """True where the rail is there for a wheel at x (its vertical w, centroid lateral v and roll φ at x),
+        wherever it physically is (lifted, tilted or pushed aside: the pose carries that). Absent only where
+        it has rolled over (|φ| beyond the tip angle atan((b/2)/h_c), Eq. tip), slid off its seats (its foot
+        centre v + h_c φ beyond the seat's edge, |v_f| > b/2, Eq. foot), been thrown off them (lifted by more
+        than its own height: a net upward load beyond the weight of the solved stretch, no bounded
+        solution) or been run under (failure mode 4, R1)."""
         x = np.atleast_1d(np.asarray(x_m, float))
         e = np.clip(((x - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)
-        upright = np.abs(phi_rad) <= self.p.fastening_roll_failure_rad
+        rolled = np.abs(phi_rad) > self.p.rail_tip_angle_rad
+        slid = np.abs(v_m + self.h_c * phi_rad) > self.half_b
+        thrown = w_m > self.p.rail_height_m
         run_under = (self.failure_mode[e] == 4) | (self.failure_mode[e + 1] == 4)
-        seated = ~(self.lifted[e] & self.lifted[e + 1]) & (np.abs(v_m + self.h_c * phi_rad) <= self.half_b)
-        return upright & (self.guides_at(x) | (seated & ~run_under))
+        return ~(rolled | slid | thrown | run_under)

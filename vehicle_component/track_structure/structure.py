@@ -207,8 +207,8 @@ class TrackStructure:
 
     def rail_pose(self, x_m, rail_index):
         """Per query: head lateral displacement at the gauge point (m), vertical displacement (m), roll (rad)
-        and whether the rail is there for the wheel (RailBeam.present_at: upright, and held by its
-        fastenings or, released, still on its seats)."""
+        and whether the rail is there for the wheel (RailBeam.present_at: not rolled over, slid or thrown off
+        its seats, or run under)."""
         x_m = np.atleast_1d(np.asarray(x_m, float))
         idx = np.atleast_1d(np.asarray(rail_index))
         lat = np.zeros(x_m.size); ver = np.zeros(x_m.size); roll = np.zeros(x_m.size)
@@ -219,7 +219,7 @@ class TrackStructure:
                 w, v, phi = rail.displacement_at(x_m[sel])
                 lat[sel] = rail.head_from(v, phi)
                 ver[sel], roll[sel] = w, phi
-                guides[sel] = rail.present_at(x_m[sel], v, phi)
+                guides[sel] = rail.present_at(x_m[sel], w, v, phi)
         return lat, ver, roll, guides
 
     @property

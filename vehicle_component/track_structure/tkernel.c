@@ -200,7 +200,8 @@ int dcw_track_wheels(int n, int nr, int nc, int nq, const double *P, const doubl
 /* ---------------------------------------------------------------------------------------------------------
  * Rails (rails.py RailBeam._solve_vertical / _solve_lateral_roll, same equations): one rail's window of m
  * fastening nodes, nq point loads in element e[q] at local coordinate s[q] in [0, 1].
- * RP: EIy, EIz, GJ, span, kz, ky, k_clip, P_toe, w_lift, k_phi, half_b, h_c, K_reg, max_iter, mu_seat.
+ * RP: EIy, EIz, GJ, span, kz, ky, k_clip, P_toe, w_lift, k_phi, half_b, h_c, K_reg, max_iter, mu_seat,
+ * q span (the rail's self-weight per node: the consistent loads of a uniform q, the window's ends continued).
  * ok[i]: fastening intact. OUT[k*m + i] for k = 0 w, 1 w', 2 v, 3 v', 4 phi, 5 lifted, 6 yield sign,
  * 7 seat force on the rail, 8 pad force, 9 lateral force on the rail, 10 roll moment on the rail (all 0 at
  * a failed fastening), 11-13 the bare seat under a released rail: vertical force (compression only),
@@ -248,6 +249,52 @@ static void band_add(double *A, int p, int r, int c, double v) {   /* symmetric:
     if (r >= c) A[r * (p + 1) + (r - c)] += v;
 }
 
+static void band_matvec(int N, int p, const double *A, const double *x, double *y) {   /* y = A x */
+    for (int i = 0; i < N; ++i) y[i] = 0.0;
+    for (int i = 0; i < N; ++i) {
+        int k0 = i - p > 0 ? i - p : 0;
+        for (int k = k0; k <= i; ++k) {
+            double a = A[i * (p + 1) + (i - k)];
+            y[i] += a * x[k];
+            if (k != i) y[k] += a * x[i];
+        }
+    }
+}
+
+static double clip_cap(double x, double cap) { return x > cap ? cap : (x < -cap ? -cap : x); }
+
+/* rails.py _line_search: dE/dt along u + t d of the lateral-roll energy, t = 1 or bisection on its root.
+ * K0 the unfactored band, f the loads, kf / cap / capf per node, tmp 2*N scratch. */
+static double line_search(int m, const double *K0, const double *f, const double *u, const double *d,
+                          double hc, double kphi, const double *cap, const double *kf, const double *capf,
+                          double *tmp) {
+    int N = 3 * m;
+    double *Ku = tmp, *Kd = tmp + N, a0 = 0.0, a1 = 0.0, dmax = 0.0, umax = 0.0;
+    for (int i = 0; i < N; ++i) {
+        if (fabs(d[i]) > dmax) dmax = fabs(d[i]);
+        if (fabs(u[i]) > umax) umax = fabs(u[i]);
+    }
+    if (dmax <= 1e-12 * umax) return 1.0;     /* a round-off step: u solves the active set already */
+    band_matvec(N, 5, K0, u, Ku);
+    band_matvec(N, 5, K0, d, Kd);
+    for (int i = 0; i < N; ++i) { a0 += d[i] * (Ku[i] - f[i]); a1 += d[i] * Kd[i]; }
+    double lo = 0.0, hi = 1.0;
+    for (int it = 0; it <= 50; ++it) {
+        double t = it == 0 ? 1.0 : 0.5 * (lo + hi), g = a0 + t * a1;
+        for (int i = 0; i < m; ++i) {
+            double ph = u[3 * i + 2], dph = d[3 * i + 2];
+            double vf = u[3 * i] + hc * ph, dvf = d[3 * i] + hc * dph;
+            g += clip_cap(kphi * (ph + t * dph), cap[i]) * dph + clip_cap(kf[i] * (vf + t * dvf), capf[i]) * dvf;
+        }
+        if (it == 0) {
+            if (g <= 1e-9 * (fabs(a0) + fabs(a1))) return 1.0;
+            continue;
+        }
+        if (g > 0.0) hi = t; else lo = t;
+    }
+    return 0.5 * (lo + hi);
+}
+
 static void beam_k(double EI, double L, double K[4][4]) {
     double c = EI / (L * L * L);
     double k[4][4] = {{12, 6 * L, -12, 6 * L}, {6 * L, 4 * L * L, -6 * L, 2 * L * L},
@@ -268,7 +315,7 @@ int dcw_rail_solve(int m, int nq, const double *RP, const uint8_t *ok, const int
     double EIy = RP[0], EIz = RP[1], GJ = RP[2], Ls = RP[3], kz = RP[4], ky = RP[5], kclip = RP[6];
     double Ptoe = RP[7], wl = RP[8], kphi = RP[9], hb = RP[10], hc = RP[11], kreg = RP[12];
     int maxit = (int)RP[13], status = 0;
-    double mu = RP[14];
+    double mu = RP[14], qp = RP[15];
     int Nv = 2 * m, Nl = 3 * m;
     double *Av = malloc(sizeof(double) * Nv * 4), *fv = calloc(Nv, sizeof(double)), *uv = malloc(sizeof(double) * Nv);
     double *Al = malloc(sizeof(double) * Nl * 6), *fl = calloc(Nl, sizeof(double)), *ul = malloc(sizeof(double) * Nl);
@@ -283,6 +330,7 @@ int dcw_rail_solve(int m, int nq, const double *RP, const uint8_t *ok, const int
         for (int a = 0; a < 4; ++a)
             for (int b = 0; b < 4; ++b) band_add(base_v, 3, 2 * i + a, 2 * i + b, K[a][b]);
     for (int i = 0; i < Nv; ++i) base_v[i * 4] += kreg;
+    for (int i = 0; i < m; ++i) fv[2 * i] -= qp;         /* self-weight (rails.py Eq. W) */
     for (int q = 0; q < nq; ++q) {
         hermite(s[q], Ls, N);
         for (int a = 0; a < 4; ++a) fv[2 * e[q] + a] += -Vf[q] * N[a];
@@ -342,7 +390,10 @@ int dcw_rail_solve(int m, int nq, const double *RP, const uint8_t *ok, const int
         fl[3 * e[q] + 2] += T * (1.0 - s[q]);
         fl[3 * e[q] + 5] += T * s[q];
     }
-    for (it = 0; it < maxit; ++it) {
+    double *uc = calloc(Nl, sizeof(double)), *dl = malloc(sizeof(double) * Nl);
+    double *kfa = malloc(sizeof(double) * m), *tmp = malloc(sizeof(double) * 2 * Nl);
+    for (int i = 0; i < m; ++i) kfa[i] = ok[i] ? 0.0 : ky;
+    for (it = 0; it < maxit; ++it) {       /* Newton steps of the convex energy with a line search */
         memcpy(Al, base_l, sizeof(double) * Nl * 6);
         memcpy(ul, fl, sizeof(double) * Nl);
         for (int i = 0; i < m; ++i) {
@@ -356,10 +407,13 @@ int dcw_rail_solve(int m, int nq, const double *RP, const uint8_t *ok, const int
             }
         }
         if (band_solve(Nl, 5, Al, ul)) status |= 4;
-        int same = 1;
+        for (int i = 0; i < Nl; ++i) dl[i] = ul[i] - uc[i];
+        double t = line_search(m, base_l, fl, uc, dl, hc, kphi, cap, kfa, capf, tmp);
+        for (int i = 0; i < Nl; ++i) uc[i] = t == 1.0 ? uc[i] + dl[i] : uc[i] + t * dl[i];
+        int same = t == 1.0;
         for (int i = 0; i < m; ++i) {
-            double mel = kphi * ul[3 * i + 2];
-            double fel = ky * (ul[3 * i] + hc * ul[3 * i + 2]);
+            double mel = kphi * uc[3 * i + 2];
+            double fel = kfa[i] * (uc[3 * i] + hc * uc[3 * i + 2]);
             ysn[i] = fabs(mel) > cap[i] ? ((mel > 0.0) - (mel < 0.0)) : 0.0;
             sln[i] = (!ok[i] && fabs(fel) > capf[i]) ? ((fel > 0.0) - (fel < 0.0)) : 0.0;
             if (ysn[i] != ys[i] || sln[i] != sl[i]) same = 0;
@@ -369,6 +423,8 @@ int dcw_rail_solve(int m, int nq, const double *RP, const uint8_t *ok, const int
         memcpy(sl, sln, sizeof(double) * m);
     }
     if (it == maxit) status |= 2;
+    memcpy(ul, uc, sizeof(double) * Nl);
+    free(uc); free(dl); free(kfa); free(tmp);
     for (int i = 0; i < m; ++i) {
         double v = ul[3 * i], phi = ul[3 * i + 2];
         double k = ok[i] ? ky : 0.0, M = ys[i] == 0.0 ? -kphi * phi : -ys[i] * cap[i];
@@ -389,7 +445,7 @@ int dcw_rail_solve(int m, int nq, const double *RP, const uint8_t *ok, const int
 
 /* Rail displacement at nq query points (rails.py RailBeam.displacement_at, same equations): Hermite /
  * linear interpolation of the nodal solution plus the fixed-fixed particular solutions of the loads in the
- * same span. RQ: x0, span, n_nodes, EIy, EIz, GJ, h_c. NODE[k*n + i]: k = 0 w, 1 w', 2 v, 3 v', 4 phi.
+ * same span and of the self-weight q within the span. RQ: x0, span, n_nodes, EIy, EIz, GJ, h_c, q. NODE[k*n + i]: k = 0 w, 1 w', 2 v, 3 v', 4 phi.
  * LD[j*5 + (x, lateral, vertical, offset, height)] for nl loads. OUT[k*nq + q]: k = 0 w, 1 v, 2 phi. */
 static double ff_beam(double x, double a, double L, double EI) {
     double xa = x <= a ? x : L - x, aa = x <= a ? a : L - a, bb = L - aa;
@@ -407,7 +463,7 @@ static int64_t span_of(double x, double x0, double L, int64_t n) {
 
 int dcw_rail_pose(int nq, int nl, const double *RQ, const double *NODE, const double *xq, const double *LD,
                   double *OUT) {
-    double x0 = RQ[0], L = RQ[1], EIy = RQ[3], EIz = RQ[4], GJ = RQ[5], hc = RQ[6];
+    double x0 = RQ[0], L = RQ[1], EIy = RQ[3], EIz = RQ[4], GJ = RQ[5], hc = RQ[6], qw = RQ[7];
     int64_t n = (int64_t)RQ[2];
     for (int q = 0; q < nq; ++q) {
         int64_t e = span_of(xq[q], x0, L, n);
@@ -419,6 +475,8 @@ int dcw_rail_pose(int nq, int nl, const double *RQ, const double *NODE, const do
         double v = N[0] * NODE[2 * n + e] + N[1] * NODE[3 * n + e] + N[2] * NODE[2 * n + e + 1] +
                    N[3] * NODE[3 * n + e + 1];
         double phi = (1 - s) * NODE[4 * n + e] + s * NODE[4 * n + e + 1];
+        double xs = s * L;
+        w -= qw * xs * xs * (L - xs) * (L - xs) / (24.0 * EIy);
         double xl = xq[q] - (x0 + (double)e * L);
         for (int j = 0; j < nl; ++j) {
             const double *ld = LD + 5 * j;
