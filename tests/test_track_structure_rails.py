@@ -353,6 +353,10 @@ def test_released_rail_is_present_where_it_is_and_absent_when_rolled_slid_thrown
     ts, rail, x = _pose_after(-1.05 * crit * V, V, mu=1.0)                     # rolls about its base edge
     roll = ts.rail_pose([x], [1])[2][0]
     assert abs(roll) > P.rail_tip_angle_rad and not ts.rail_pose([x], [1])[3][0]
+    ts.commit_presence([x], [1])                                               # it lies on its side there
+    ts.update_rails([x], [1], [0.0], [V])                                     # the solve alone would right it
+    assert abs(ts.rail_pose([x], [1])[2][0]) < 0.01 and not ts.rail_pose([x], [1])[3][0]
+    assert rail.gone.sum() == 1 and ts.rail_pose([x + 1.2], [1])[3][0]        # that span only
     ts, rail, x = _pose_after(-0.95 * crit * V, V, mu=1.0)                     # tilted, still on its seats
     assert ts.rail_pose([x], [1])[3][0]
     ts, rail, x = _pose_after(0.0, -0.5 * W)                                   # pulled up: its weight holds it

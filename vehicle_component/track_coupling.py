@@ -296,6 +296,7 @@ class TrackCoupling:
         self.ts.update_rails(x_m, self.load_rail, self.lagged_load_N[:, 0], self.lagged_load_N[:, 1])
         x = np.repeat(np.asarray(s_ws, dtype=float), 2)
         idx = np.tile([0, 1], x.size // 2)
+        self.ts.commit_presence(x, idx)              # rolled over or off its seats: gone there for good
         pose = self._run_under(kin, self.ts.rail_pose(x, idx), x, idx)
         if self.ts.fastenings_failed != before:
             self.new_failures += self.ts.failed_fastenings()[before:]
@@ -352,7 +353,7 @@ class TrackCoupling:
         self._stage = None
 
 
-_RAIL_STATE = ("failed", "failure_mode", "lifted", "yield_sign", "slip_sign", "_loads_packed", "converged",
+_RAIL_STATE = ("failed", "failure_mode", "gone", "lifted", "yield_sign", "slip_sign", "_loads_packed", "converged",
                "loads")
 
 

@@ -12,6 +12,10 @@ cubics) and St-Venant torsion φ about x (GJ, linear). They are coupled only at 
   capped at the pad force times half the foot width, |M| <= N b/2 (the pad reaction cannot leave the foot):
   at the cap the section pivots on its base edge.
 
+Self-weight (Eq. W): q = m g per length on w, as the consistent loads of a uniform load with the rail
+continuing beyond the window (q p at every node, the nodal moments cancel) plus the fixed-fixed sag
+q x^2 (p - x)^2 / (24 EI_y) within each span; away from the window the rail rests settled by q p / k_z.
+
 Loads act at their own x (not only at nodes): consistent nodal loads from the shape functions plus the
 fixed-fixed particular solution of the loaded element, so displacements at any x are those of the beam on
 discrete supports. A lateral force L at height h_L above the base and a vertical load V at offset e from the
@@ -20,7 +24,9 @@ rail axis load the rail with L on v, V on w and the torque -L (h_L - h_c) - V e 
 Solution per `solve()` (called by the caller once per accepted step, with the wheel-rail forces of that
 step): the vertical active set (lift-off) first, then the lateral-roll active set (cap reached / released),
 each a banded Cholesky solve over the window of nodes within `window_m` of a load (free ends; every DOF
-carries a regularising spring of 1 N/m or 1 N·m/rad so that a released section stays solvable).
+carries a regularising spring of 1 N/m or 1 N·m/rad so that a released section stays solvable). The
+lateral-roll solution minimises the convex energy (Eq. E) of the beam and its capped elastic (Huber) laws:
+each active-set solve is a Newton step, taken with an exact line search (`_line_search`).
 Afterwards each fastening is checked against its limits and fails for good (`failed`: clip, toe load and its
 strength carry nothing) when
   |k_y v_f| > lateral failure force,  clip force beyond the toe load > uplift failure force,  or
@@ -148,6 +154,7 @@ class RailBeam:
         self.w_weight_m = -self.q_N_m * self.L_m / (p.fastening_kz_N_m + K_REG)
         self.failed = np.zeros(n, dtype=bool)
         self.failure_mode = np.zeros(n, dtype=np.int8)     # 0 intact, 1 lateral, 2 uplift, 3 roll, 4 run under
+        self.gone = np.zeros(n - 1, dtype=bool)     # per span: the rail has rolled over or left its seats there
         self._bands = {}
         fns = tkernel.load() if backend != "numpy" else None
         if backend == "c" and fns is None:
@@ -451,11 +458,21 @@ class RailBeam:
         it has rolled over (|φ| beyond the tip angle atan((b/2)/h_c), Eq. tip), slid off its seats (its foot
         centre v + h_c φ beyond the seat's edge, |v_f| > b/2, Eq. foot), been thrown off them (lifted by more
         than its own height: a net upward load beyond the weight of the solved stretch, no bounded
-        solution) or been run under (failure mode 4, R1)."""
+        solution), now or at a committed rail update (`gone`: it does not stand up again), or been run
+        under (failure mode 4, R1)."""
         x = np.atleast_1d(np.asarray(x_m, float))
         e = np.clip(((x - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)
-        rolled = np.abs(phi_rad) > self.p.rail_tip_angle_rad
-        slid = np.abs(v_m + self.h_c * phi_rad) > self.half_b
-        thrown = w_m > self.p.rail_height_m
         run_under = (self.failure_mode[e] == 4) | (self.failure_mode[e + 1] == 4)
-        return ~(rolled | slid | thrown | run_under)
+        return ~(self.leaves_seats(w_m, v_m, phi_rad) | self.gone[e] | run_under)
+
+    def leaves_seats(self, w_m, v_m, phi_rad):
+        """True where a rail at (w, v, φ) has rolled over (|φ| > tip angle, Eq. tip), slid off its seats
+        (|v + h_c φ| > b/2, Eq. foot) or been thrown off them (w > rail height)."""
+        return ((np.abs(phi_rad) > self.p.rail_tip_angle_rad) | (np.abs(v_m + self.h_c * phi_rad) > self.half_b)
+                | (w_m > self.p.rail_height_m))
+
+    def mark_gone(self, x_m) -> None:
+        """The rail has left its seats in the spans at x for good (rolled over, slid or thrown off them): it
+        lies on its side or beside its seats and does not come back there (absent for good, present_at)."""
+        x = np.atleast_1d(np.asarray(x_m, float))
+        self.gone[np.clip(((x - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)] = True

@@ -208,7 +208,7 @@ class TrackStructure:
     def rail_pose(self, x_m, rail_index):
         """Per query: head lateral displacement at the gauge point (m), vertical displacement (m), roll (rad)
         and whether the rail is there for the wheel (RailBeam.present_at: not rolled over, slid or thrown off
-        its seats, or run under)."""
+        its seats, now or at a committed update (commit_presence), and not run under)."""
         x_m = np.atleast_1d(np.asarray(x_m, float))
         idx = np.atleast_1d(np.asarray(rail_index))
         lat = np.zeros(x_m.size); ver = np.zeros(x_m.size); roll = np.zeros(x_m.size)
@@ -221,6 +221,19 @@ class TrackStructure:
                 ver[sel], roll[sel] = w, phi
                 guides[sel] = rail.present_at(x_m[sel], w, v, phi)
         return lat, ver, roll, guides
+
+    def commit_presence(self, x_m, rail_index) -> None:
+        """Record for good where the rail at x (per query, as rail_pose) has rolled over, slid or been thrown
+        off its seats (RailBeam.leaves_seats, mark_gone): it does not stand up there again."""
+        x_m = np.atleast_1d(np.asarray(x_m, float))
+        idx = np.atleast_1d(np.asarray(rail_index))
+        for r, rail in enumerate(self.rails):
+            sel = idx == r
+            if np.any(sel):
+                w, v, phi = rail.displacement_at(x_m[sel])
+                off = rail.leaves_seats(w, v, phi)
+                if off.any():
+                    rail.mark_gone(x_m[sel][off])
 
     @property
     def rails_converged(self) -> bool:
