@@ -6,11 +6,12 @@ conditions and cases) with the track structure on (track.structure = 1) beside t
 Per case: whether and when a front-bogie wheel is first flagged derailed and which wheelsets are derailed at
 the end; bogie 1's largest outward offset; the largest radial reach of a control point (Eq. 4's measure);
 the invariants over every output step — the largest diag.max_interpenetration_m (with its track and frame
-parts) and the sum of diag.contact_out_of_domain — and, on the structure, the rails under a wheelset that no
-are absent for the wheel (summed over output steps; in brackets those still upright, |roll| <= 0.08 rad), the
-released rails (a failed fastening in the span) that are present because they still stand on their seats,
-fastenings failed (with their positions), the largest
-|rail roll| under a wheelset, sleeper strikes and the largest strike force.
+parts) and the sum of diag.contact_out_of_domain — and, on the structure, the rails under a wheelset that
+are absent for the wheel (RailBeam.present_at: rolled over, slid or thrown off their seats, now or before,
+or run under; summed over output steps; in brackets those whose roll there is within 0.08 rad), the
+released rails (a failed fastening in the span) that are present (on their seats), fastenings failed (with
+their positions and modes), the largest |rail roll| under a wheelset, sleeper strikes and the largest strike
+force.
 """
 from __future__ import annotations
 
@@ -42,7 +43,7 @@ def run_case(name, structure, duration_s=2.0, dt_s=0.002):
     out = -1.0 if m.track.kappa_curve_1_m >= 0 else 1.0
     r = dict(name=name, structure=structure, first=None, reach=-np.inf, reach_cp="", b1_out=-np.inf,
              interp=0.0, track=0.0, frame=0.0, ood=0, roll=0.0, peak=0.0, released=0, released_upright=0,
-             seated=0)
+             seated=0, why=np.zeros(3, dtype=np.int64))
     derailed = np.zeros(8, dtype=bool)
     t0 = time.process_time()
     while m.time_s < duration_s - 1e-9:
@@ -59,13 +60,14 @@ def run_case(name, structure, duration_s=2.0, dt_s=0.002):
         r["interp"] = max(r["interp"], o["diag.max_interpenetration_m"])
         r["track"] = max(r["track"], o["diag.max_overlap_track_m"])
         r["frame"] = max(r["frame"], o["diag.max_overlap_frame_m"])
-        if structure:                      # rails under a wheelset that no longer guide (absent for the contact)
+        if structure:                      # rails under a wheelset that are absent for the contact
             c = m.contact
             r["released"] += int((~c.rail_guides).sum())
             r["released_upright"] += int((~c.rail_guides & (np.abs(c.rail_roll_rad) <= 0.08)).sum())
             s_ws = np.asarray(c._kinematics_now()[1], dtype=float)
             held = np.column_stack([rail.guides_at(s_ws) for rail in c.ts.rails])
             r["seated"] += int((c.rail_guides & ~held).sum())     # released, but upright on its seats
+            r["why"] += _absent_reasons(c, s_ws)
         r["ood"] += int(o["diag.contact_out_of_domain"])
         r["roll"] = max([r["roll"]] + [abs(o[f"wheelset{i}.rail_roll_{s}"]) for i in range(1, 5)
                                        for s in ("left", "right")])
@@ -78,9 +80,23 @@ def run_case(name, structure, duration_s=2.0, dt_s=0.002):
     return r
 
 
+def _absent_reasons(c, s_ws):
+    """Absent rails under the wheelsets by reason: (run under, gone from its seats at an earlier update,
+    off its seats now)."""
+    out = np.zeros(3, dtype=np.int64)
+    for k, rail in enumerate(c.ts.rails):
+        e = np.clip(((s_ws - rail.x_m[0]) // rail.L_m).astype(np.int64), 0, rail.x_m.size - 2)
+        absent = ~c.rail_guides[:, k]
+        under = (rail.failure_mode[e] == 4) | (rail.failure_mode[e + 1] == 4)
+        out += [int((absent & under).sum()), int((absent & ~under & rail.gone[e]).sum()),
+                int((absent & ~under & ~rail.gone[e]).sum())]
+    return out
+
+
 HEADER = ["case", "track", "front bogie derailed (first; wheelsets at the end)", "bogie 1 out, max [m]",
           "largest reach [m] (point)", "max interpenetration (track / frame) [mm]", "out of domain", "fastenings failed",
           "max rail roll [rad]", "absent rails under a wheelset (of them upright), output steps",
+          "of them: run under / gone from its seats / off its seats now",
           "released rails present on their seats, output steps",
           "sleeper strikes", "largest strike [kN]", "CPU s"]
 
@@ -96,6 +112,7 @@ def row(r) -> str:
              f"{1e3 * r['interp']:.1f} ({1e3 * r['track']:.1f} / {1e3 * r['frame']:.1f})", str(r["ood"]),
              f"{len(r['failed'])}" + (f": {fails}" if fails else ""), f"{r['roll']:.4f}",
              f"{r['released']} ({r['released_upright']})" if r["structure"] else "-",
+             "/".join(map(str, r["why"])) if r["structure"] else "-",
              str(r["seated"]) if r["structure"] else "-", str(r["strikes"]),
              f"{r['peak'] / 1e3:.0f}", f"{r['cpu']:.0f}"]
     return "| " + " | ".join(cells) + " |"

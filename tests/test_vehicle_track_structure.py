@@ -138,14 +138,12 @@ def _strikes_with_force(m, wheels=range(4)):
     """Per front wheel: the distinct sleepers struck with a force (first touch of each, in time order); a
     grazing touch whose normal force stays 0 (receding at first touch, Flores law clipped at 0) strikes nothing."""
     ts = m.contact.ts
-    recs = [r for r in ts.impacts + list(ts._open.values()) if r.peak_normal_N > 0.0]
-    out = {}
-    for w in wheels:
-        first = {}
-        for r in sorted((r for r in recs if r.wheel == w), key=lambda r: r.t_start_s):
-            first.setdefault(r.sleeper, r.t_start_s)
-        out[w] = sorted(first.items(), key=lambda kv: kv[1])
-    return out
+    first = {w: {} for w in wheels}
+    for r in ts.impacts + list(ts._open.values()):
+        if r.wheel in first and r.peak_normal_N > 0.0:
+            seen = first[r.wheel].get(r.sleeper, np.inf)
+            first[r.wheel][r.sleeper] = min(seen, r.t_start_s)
+    return {w: sorted(d.items(), key=lambda kv: kv[1]) for w, d in first.items()}
 
 
 def test_sleeper_strikes_lock_to_the_sleeper_grid_at_v_over_p(tangent_run):
