@@ -51,7 +51,7 @@ kernels = Extension(
     f"vehicle_component.{cbuild.LIB_STEM}",
     sources=[f"vehicle_component/{s}" for s in cbuild.SOURCES],
     define_macros=[("DCW_KERNELS_HASH", f'"{cbuild.sources_hash(HERE / "vehicle_component")}"')],
-    extra_compile_args=["-O2"] if platform.system() != "Windows" else [],
+    extra_compile_args=["-O3"] if platform.system() != "Windows" else [],
     libraries=["m"] if platform.system() != "Windows" else [],
     export_symbols=[],
 )

@@ -721,7 +721,26 @@ class VehicleModel:
         return OrderedDict(zip(names, self.output_array().tolist()))
 
     def output_array(self) -> np.ndarray:
-        """The values of `outputs()` as one float64 array, in `output_names()` order."""
+        """The values of `outputs()` as one float64 array, in `output_names()` order. Compiled, on flat ground
+        with the compiled default contact: one call of vstep.c (vs_outputs, the same operations as
+        `output_array_assembled`, bit-identical) and the speed loss; else `output_array_assembled`."""
+        kern = self._kernel
+        if kern is not None and self.contact is not None and self._last_contact is None:
+            if not self._ref_fresh:           # as contact_result: the reference of _s_ws
+                self._set_reference(self._s_ws)
+            vals = kern.outputs(self)
+            if vals is not None:
+                from .contact.model import ContactResult
+                out = vals.copy()
+                out[-1] = float(getattr(self, "speed_at_start_m_s", 0.0) - vehicle_speed_m_s(self))
+                self._last_contact = (ContactResult(kern.cout.copy(), 4), self._ref_s + kern.out_ds)
+                return out
+        return self.output_array_assembled()
+
+    def output_array_assembled(self) -> np.ndarray:
+        """`output_array` assembled in numpy from its parts (body offsets, contact result, extras, track
+        outputs: each compiled when the kernels are, else numpy): the reference of vs_outputs and the path
+        on the track structure."""
         y, kern = self._y, self._kernel
         n_body = len(self.BODY_OUTPUTS) * NB
         out = np.empty(1 + n_body + 32 + 7 + N_TRACK_OUTPUTS)

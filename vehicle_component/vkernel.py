@@ -58,6 +58,9 @@ def load():
     lib.vs_cp_kinematics.argtypes = [VP, VP, VP]
     lib.vk_output_extras.restype = None
     lib.vk_output_extras.argtypes = [VP, ctypes.c_double, VP, VP, ctypes.c_int, VP, VP, VP, VP]
+    lib.vs_outputs.restype = ctypes.c_int
+    lib.vs_outputs.argtypes = [VP, VP, ctypes.c_double, VP, VP, VP, VP, VP, ctypes.c_int, VP, VP, VP,
+                               ctypes.c_double, VP, VP, ctypes.c_int, VP, VP]
     lib.vs_body_track.restype = None
     lib.vs_body_track.argtypes = [VP, VP, VP, VP, VP, VP, VP]
     lib.dcw_sphere_wrench.restype = ctypes.c_double
@@ -202,8 +205,8 @@ class VehicleKernel:
             if type(c) is not WheelRailContact or c._kernel is None:
                 self.can_step = False
                 return
-            cout = np.zeros(field_layout(4)[1])
-            self._keep += [cout, c._prm, c._data, c._acc]
+            self.cout = cout = np.zeros(field_layout(4)[1])
+            self._keep += [c._prm, c._data, c._acc]
             ctx.use_contact, ctx.r0h = 1, float(model.wheelset_height_m)
             ctx.prm, ctx.tab, ctx.n_u, ctx.n_phi = _p(c._prm), _p(c._data), c._nu, c._np
             ctx.acc, ctx.cout = _p(c._acc), _p(cout)
@@ -263,6 +266,41 @@ class VehicleKernel:
         model.time_s = float(self._t[0])
         model._bt_overlap_m = float(self.bt_ovl[0])
         return done, int(self._why[0]) == 0
+
+    # the contact output fields that vs_outputs reads (its enum VO_*, in this order)
+    OUTPUT_FIELDS = ("Q_N", "Y_N", "state", "derailed", "wheel_force_N", "ground_force_N")
+
+    def _output_buffers(self, model):
+        """Buffers of constant address for vs_outputs (made at its first call)."""
+        from .contact.ckernel import field_layout
+        start = {name: a for name, a, _, _ in field_layout(4)[0]}
+        self.lay = np.array([start[f] for f in self.OUTPUT_FIELDS], dtype=np.intc)
+        self.x_nom = np.ascontiguousarray(model.topo.nominal_m[:, 0], dtype=float)
+        self.out = np.zeros(len(model.output_names()))
+        self.out_ds, self.out_sws, self.out_diag = np.zeros(4), np.zeros(4), np.zeros(2)
+        self._pout = (_p(self.out_sws), _p(self.x_nom), self.pref, _p(self._ofail))
+        self._pout2 = (_p(self.out_diag), _p(self.lay), self.out.size - (1 + 16 * NB + 32 + 7), _p(self.out),
+                       _p(self.out_ds))
+
+    def outputs(self, model):
+        """VehicleModel.output_array in one call (vstep.c vs_outputs: flat ground, the compiled default contact,
+        its diagnostics accumulated as by WheelRailContact.evaluate) at the model's state against the current
+        reference self.ref; the speed loss (last entry) is left to the caller. The values in self.out (a reused
+        buffer), the contact output in the step context's buffer; None when vs_outputs does not cover the
+        model (then the caller takes the numpy-assembled path) or meets non-finite contact input."""
+        if self.can_step is None:
+            self._step_contact(model)
+        if not self.can_step or model.contact is None:
+            return None
+        if not hasattr(self, "lay"):
+            self._output_buffers(model)
+        np.copyto(self._oy, model._y)
+        np.copyto(self.out_sws, model._s_ws)
+        np.copyto(self._ofail, model.elements.fail_time_s)
+        self.out_diag[0], self.out_diag[1] = model.contact_diag
+        bad = self.lib.vs_outputs(self.sp, self.vstep, model.time_s, self._poy, *self._pout, self.counted.size,
+                                  *self._pextra[:3], float(model.traction_force_N), *self._pout2)
+        return None if bad else self.out
 
     def body_offsets(self, y, s_guess, iterations=4):
         """(4, 7) rows s, y, z, yaw of the bodies relative to the track (vkernel.c vk_body_offsets), a reused

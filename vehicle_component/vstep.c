@@ -198,3 +198,61 @@ int vs_steps(const vk_model *m, const vs_ctx *c, double *t, double t_end, double
     vs_cp_kinematics(c, y, cp_out);
     return n;
 }
+
+void vk_body_offsets(const vk_model *m, const double *y, double *s, int iterations, double *out);
+void vk_output_extras(const vk_model *m, double t, const double *y, const double *fail, int nc, const int *cnt,
+                      const double *allow, const int *stop, double *out);
+
+/* Field offsets in the contact output buffer (field_layout(4) of contact/ckernel.py), set by vkernel.py. */
+enum { VO_Q, VO_Y, VO_STATE, VO_DERAILED, VO_WHEEL_F, VO_GROUND_F, VO_NLAY };
+
+/* VehicleModel.output_array on flat ground with the compiled default contact, in one call (the numpy path of
+ * output_array is the reference; same operations in the same order, so bit-identical: tests/test_vstep.py).
+ * out (1 + 16 NB + 32 + 7 + n_track): time; per body the state (r, angles, v, omega) and the track offsets s,
+ * y, z, yaw (vk_body_offsets from the guess: the wheelsets' mean arc length s_ws (4) less their nominal x_nom
+ * (NB), plus each body's x_nom); per wheel Q, Y, derailed, state of the contact at state y against the
+ * reference ref (vk_kinematics, dcw_contact_eval into c->cout, the diagnostics accumulated into c->acc as
+ * WheelRailContact.evaluate does); the extras traction, the bogie yaws relative to the carbody, diag[0..1]
+ * (out-of-domain count, track overlap), the frame overlap and the largest of the two overlaps; the track
+ * outputs of track.structure = 0: per wheel the rail force (wheel force less ground force) then zeros, the last
+ * entry (speed loss) left to the caller. ds (4): the wheelsets' arc-length change from the reference. Returns
+ * non-zero on non-finite contact input (out past the body outputs is then not written). */
+int vs_outputs(const vk_model *m, const vs_ctx *c, double t, const double *y, const double *s_ws,
+               const double *x_nom, const double *ref, const double *fail, int nc, const int *cnt,
+               const double *allow, const int *stop, double traction, const double *diag, const int *lay,
+               int n_track, double *out, double *ds) {
+    double s[NB], offs[4 * NB], fields[11 * NWS], T[36], ext[3], mean;
+    double *body = out + 1, *wheel = out + 1 + 16 * NB, *extra = wheel + 32, *track = extra + 7;
+    const double *co = c->cout;
+    out[0] = t;
+    mean = (((s_ws[0] - x_nom[3]) + (s_ws[1] - x_nom[4])) + (s_ws[2] - x_nom[5])) + (s_ws[3] - x_nom[6]);
+    mean = mean / 4.0;
+    for (int b = 0; b < NB; b++) s[b] = mean + x_nom[b];
+    vk_body_offsets(m, y, s, 4, offs);
+    for (int b = 0; b < NB; b++) {
+        for (int q = 0; q < 4; q++)
+            for (int a = 0; a < 3; a++) body[16 * b + 3 * q + a] = y[21 * q + 3 * b + a];
+        for (int r = 0; r < 4; r++) body[16 * b + 12 + r] = offs[r * NB + b];
+    }
+    vk_kinematics(y, ref, c->r0h, fields, T, ds);
+    if (dcw_contact_eval(NWS, NWS, fields, c->prm, c->tab, c->n_u, c->n_phi, c->cout, c->acc)) return 2;
+    for (int j = 0; j < 2 * NWS; j++) {
+        wheel[4 * j + 0] = co[lay[VO_Q] + j];
+        wheel[4 * j + 1] = co[lay[VO_Y] + j];
+        wheel[4 * j + 2] = co[lay[VO_DERAILED] + j] != 0.0;
+        wheel[4 * j + 3] = (double)(long long)co[lay[VO_STATE] + j];
+    }
+    vk_output_extras(m, t, y, fail, nc, cnt, allow, stop, ext);
+    extra[0] = traction;
+    extra[1] = ext[0];
+    extra[2] = ext[1];
+    extra[3] = diag[0];
+    extra[4] = diag[1];
+    extra[5] = ext[2];
+    extra[6] = diag[1] > ext[2] ? diag[1] : ext[2];     /* Python's max(frame, overlap) */
+    for (int i = 0; i < n_track; i++) track[i] = 0.0;
+    for (int j = 0; j < 2 * NWS; j++)
+        for (int a = 0; a < 3; a++)
+            track[9 * j + a] = co[lay[VO_WHEEL_F] + 3 * j + a] - co[lay[VO_GROUND_F] + 3 * j + a];
+    return 0;
+}
