@@ -126,7 +126,8 @@ class FastReals:
         self._vr_out = None
         self._vr_inp = None
         self.on_input = None
-        self._last_read = None          # (vrs, their positions, all registered outputs) of the last read
+        self._out_memo: list = []      # FastReals._lookup entries of the lists read last
+        self._inp_memo: list = []      # ... and of the lists set last
 
     def output(self, slave, name, unit, description) -> int:
         pos = len(self.out_names)
@@ -175,33 +176,46 @@ class FastReals:
         self.inp_set[:] = snap["inp_set"]
         self.out[:] = snap["out"]
 
+    MEMO_LISTS = 4       # distinct value-reference lists remembered per direction (a master sends a few fixed ones)
+
+    @staticmethod
+    def _lookup(memo: list, table, vrs) -> list:
+        """[vrs, positions in table (-1: not registered), all registered, aux] for the list vrs. A master sends
+        the same few lists every step (one per logging period): the last MEMO_LISTS of them are kept, and
+        comparing two lists of ints costs less than indexing with one. ``aux``: a slot for the caller."""
+        is_list = type(vrs) is list
+        if is_list:
+            n = len(vrs)
+            for entry in memo:
+                if len(entry[0]) == n and entry[0] == vrs:
+                    return entry
+        pos = table[vrs]
+        entry = [list(vrs) if is_list else [], pos, bool((pos >= 0).all()), None]
+        if is_list:
+            memo.insert(0, entry)
+            del memo[FastReals.MEMO_LISTS:]
+        return entry
+
+    def read_entry(self, vrs) -> list:
+        """The output entry (`_lookup`) of vrs."""
+        return self._lookup(self._out_memo, self._vr_out, vrs)
+
     def positions(self, vrs):
-        """Positions of ``vrs`` in ``out`` (-1 for variables that are not registered outputs). A master reads
-        the same list every step: the positions of the last list are kept (comparing two lists of ints costs
-        less than indexing with one)."""
-        last = self._last_read
-        if last is not None and type(vrs) is list and last[0] == vrs:
-            return last[1]
-        pos = self._vr_out[vrs]
-        if type(vrs) is list:
-            self._last_read = (list(vrs), pos, bool((pos >= 0).all()))
-        return pos
+        """Positions of ``vrs`` in ``out`` (-1 for variables that are not registered outputs); the same array
+        object for the same list while it is remembered."""
+        return self.read_entry(vrs)[1]
 
     def get(self, vrs):
         """Values for ``vrs`` if all are registered outputs, else None (use the slow path)."""
-        pos = self.positions(vrs)
-        last = self._last_read
-        if (last[2] if last is not None and last[1] is pos else (pos >= 0).all()):
-            return self.out[pos].tolist()
-        return None
+        _, pos, ok, _ = self.read_entry(vrs)
+        return self.out[pos].tolist() if ok else None
 
     def set(self, vrs, values) -> bool:
-        pos = self._vr_inp[vrs]
-        if (pos >= 0).all():
+        _, pos, ok, _ = self._lookup(self._inp_memo, self._vr_inp, vrs)
+        if ok:
             self.inp[pos] = values
             self.inp_set[pos] = True
-            return True
-        return False
+        return ok
 
 
 def report_errors(method):

@@ -151,7 +151,6 @@ class Vehicle(Fmi2Slave):
         self.model = None
         self._backend_note = None            # (message, status) for the first doStep
         self._stale = True
-        self._reads_memo = (None, False)
         self.time = 0.0
 
     def register_variable_string(self):
@@ -263,11 +262,11 @@ class Vehicle(Fmi2Slave):
         return vals if vals is not None else super().get_real(vrs)
 
     def _reads_outputs(self, vrs):
-        """Whether vrs holds one of the outputs() values (kept with the positions of the last list read)."""
-        pos = self.io.positions(vrs)
-        if self._reads_memo[0] is not pos:
-            self._reads_memo = (pos, bool((pos >= self.out_start).any()))
-        return self._reads_memo[1]
+        """Whether vrs holds one of the outputs() values (kept with the entry of the list, FastReals.read_entry)."""
+        entry = self.io.read_entry(vrs)          # remembered for the lists read last (FastReals)
+        if entry[3] is None:
+            entry[3] = bool((entry[1] >= self.out_start).any())
+        return entry[3]
 
     def set_real(self, vrs, values):
         if not self.io.set(vrs, values):

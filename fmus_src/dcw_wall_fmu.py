@@ -76,32 +76,29 @@ class LazyReals(FastReals):
         self._group_of = np.zeros(len(self.out_names), dtype=np.intp)
         for g, (where, _) in enumerate(groups):
             self._group_of[where] = g
-        self._stale = np.ones(len(groups), dtype=bool)
-        self._need_memo = (None, False, None)
+        self._stale = [True] * len(groups)
 
     def invalidate(self):
-        self._stale.fill(True)
+        self._stale = [True] * len(self._fills)
 
     def get(self, vrs):
-        pos = self.positions(vrs)                 # kept for the list read last (FastReals)
-        if self._need_memo[0] is not pos:         # registered outputs?, the groups they fall in
-            need = np.zeros(len(self._fills), dtype=bool)
-            ok = bool((pos >= 0).all())
-            if ok:
-                need[self._group_of[pos]] = True
-            self._need_memo = (pos, ok, need)
-        _, ok, need = self._need_memo
+        entry = self.read_entry(vrs)              # remembered for the lists read last (FastReals)
+        _, pos, ok, need = entry
         if not ok:
             return None
-        if self._stale.any():
-            for g in np.flatnonzero(need & self._stale).tolist():
+        if need is None:                          # the groups the list falls in
+            need = entry[3] = np.unique(self._group_of[pos]).tolist()
+        stale = self._stale
+        for g in need:
+            if stale[g]:
                 self._fills[g]()
-                self._stale[g] = False
+                stale[g] = False
         return self.out[pos].tolist()
 
     def set(self, vrs, values):
         done = super().set(vrs, values)
-        self._stale[self._on_input] = True
+        for g in self._on_input:
+            self._stale[g] = True
         return done
 
     def snapshot(self):
@@ -186,6 +183,7 @@ class Wall(Fmi2Slave):
         self._active_mask = np.zeros(N_POINTS, dtype=bool)
         self.model = None
         self._dirty = True
+        self._filled_at = [0, 0, 0]          # the model's output_epoch the forces / moments / nodes were filled at
 
     # -- parameters ---------------------------------------------------------------------------------
     def _set_param(self, name, value):
@@ -198,6 +196,7 @@ class Wall(Fmi2Slave):
     def _build(self):
         cfg = WallConfig.from_fmu_parameters(dict(self.params))
         self.model = WallModel(cfg, n_points=N_POINTS)
+        self._filled_at = [0, 0, 0]
         n_nodes, n_base = _mesh_counts(cfg)
         if (n_nodes, n_base) != (self.n_nodes, self.n_base):
             self.log(f"the mesh has {n_nodes} nodes and {n_base} base nodes; this FMU declares node[k] and "
@@ -228,7 +227,19 @@ class Wall(Fmi2Slave):
         for msg in self.model.pop_messages():
             self.log(msg, status=Fmi2Status.warning if "outside" in msg else Fmi2Status.ok)
 
+    def _unchanged(self, group: int) -> bool:
+        """Whether the outputs of group (0 forces, 1 moments, 2 nodes) in the buffer are those of the model
+        now: filled at its present output_epoch (a step of the wall at rest with nothing near, after such a
+        step, changes none of them); else marks them filled now."""
+        epoch = self.model.output_epoch
+        if self._filled_at[group] == epoch:
+            return True
+        self._filled_at[group] = epoch
+        return False
+
     def _fill_forces(self):
+        if self._unchanged(0):
+            return
         m, o = self.model, self.io.out
         F = m.mean_force_on_points_N
         for c in range(3):
@@ -238,6 +249,8 @@ class Wall(Fmi2Slave):
         o[self.sl_outside] = m.outside_portion
 
     def _fill_moments(self):
+        if self._unchanged(1):
+            return
         m, o = self.model, self.io.out
         o[self.i_mtot] = m.M_tot_Nm
         o[self.i_mstar] = m.M_star_N_m_per_m
@@ -252,6 +265,8 @@ class Wall(Fmi2Slave):
         o[self.sl_hw] = m.hw_m
 
     def _fill_nodes(self):
+        if self._unchanged(2):
+            return
         m, o = self.model, self.io.out
         w, nF = np.asarray(m.node_w_m), np.asarray(m.node_F_N)
         nn = min(w.size, self.n_nodes)

@@ -20,6 +20,7 @@ dt), for a master that wants momentum-consistent coupling.
 """
 from __future__ import annotations
 
+import itertools
 import math
 from collections import OrderedDict
 
@@ -41,6 +42,7 @@ from .mesh import WallMesh
 from .moments import MomentRecovery
 
 _ELEMENT_RESPONSE_CACHE = 64
+_EPOCHS = itertools.count(1)      # WallModel.output_epoch values, unique in the process
 
 
 class WallModel:
@@ -95,6 +97,11 @@ class WallModel:
         self._out_step = -1
         self._out: dict = {}
         self._moments_at_rest: dict | None = None       # Eqs. 11-13 of x = 0, computed on first use
+        # output_epoch: changes whenever a step or a restore may change the wall state or the point forces (a
+        # step that finds the wall at rest and nothing near, after such a step, changes neither)
+        self.output_epoch = next(_EPOCHS)
+        self._quiet = False
+        self._bounds_after = None      # (steps, x_max, v_max) of the state after a step that left it unchanged
 
     # -- inputs -------------------------------------------------------------------------------------------
     def set_points(self, position_m, velocity_m_s, active=None) -> None:
@@ -134,7 +141,7 @@ class WallModel:
         # deflection at a point is estimated generously by the largest nodal DOF value times (1 + element
         # size), plus twice its largest rate times dt, plus 1 mm
         has_near = False
-        near_pts = margin = None
+        near_pts = margin = x_max = v_max = None
         if self._active.any():
             x_max, v_max = np.abs(integ.state[:2]).max(axis=1).tolist()
             margin = (1.0 + self._max_element_m) * (x_max + 2.0 * dt_s * v_max) + 1e-3
@@ -146,7 +153,8 @@ class WallModel:
             if has_near:  # (i, x0, y0, z0, vx, vy, vz) in Python floats for the sub-step loop
                 near_pts = [(i, *pv) for i, pv in zip(near.tolist(), self._pv[near].tolist())]
         self._last_candidates = []
-        if not has_near and self.integrator.at_rest():
+        quiet = not has_near and self.integrator.at_rest()
+        if quiet:
             # the wall is exactly at rest and nothing can touch it: every sub-step would return x = ẋ = 0
             self._clear_contacts()
             self._force_start.fill(0.0)
@@ -168,6 +176,10 @@ class WallModel:
         self._dt_last = (h, dt_s)
         self._p_end[:] = self._p0 + self._v0 * dt_s
         self._steps += 1
+        if not (quiet and self._quiet):      # forces and state as after the last step: the same outputs
+            self.output_epoch = next(_EPOCHS)
+        self._quiet = quiet
+        self._bounds_after = (self._steps, x_max, v_max) if quiet and margin is not None else None
 
     def _clear_contacts(self) -> None:
         if self._in_contact.any() or self._outside.any() or self._F_N.any():
@@ -370,6 +382,9 @@ class WallModel:
         self._steps = state["steps"]
         self._last_candidates = list(state["last_candidates"])
         self._out_step = -1
+        self.output_epoch = next(_EPOCHS)
+        self._quiet = False
+        self._bounds_after = None
 
     # -- outputs ------------------------------------------------------------------------------------------
     def pop_messages(self) -> list[str]:
@@ -420,13 +435,19 @@ class WallModel:
         act = np.asarray(active, dtype=bool)
         if not act.any():
             return self.NO_POINT_GAP_M, 0.0
-        p = np.asarray(position_m, dtype=float)[act]
-        v = np.asarray(velocity_m_s, dtype=float)[act]
+        p = np.asarray(position_m, dtype=float)
+        v = np.asarray(velocity_m_s, dtype=float)
+        if not act.all():
+            p, v = p[act], v[act]
         rx, ry = p[:, 0] - self._center[0], p[:, 1] - self._center[1]
         r = np.hypot(rx, ry)
         delta = r - self._R_struck_m
         rate = (rx * v[:, 0] + ry * v[:, 1]) / np.maximum(r, 1e-300)
-        x_max, v_max = np.abs(self.integrator.state[:2]).max(axis=1).tolist()
+        b = self._bounds_after
+        if b is not None and b[0] == self._steps:     # the state the last (quiet) step found and left
+            x_max, v_max = b[1], b[2]
+        else:
+            x_max, v_max = np.abs(self.integrator.state[:2]).max(axis=1).tolist()
         grow = 1.0 + self._max_element_m
         gap = float(-delta.max()) - (grow * x_max + 1e-3)
         return gap, max(0.0, float(rate.max())) + grow * v_max
