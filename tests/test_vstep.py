@@ -118,3 +118,41 @@ def test_compiled_outputs_match_the_numpy_reference(derailed):
     va, vb = np.array(list(a.values())), np.array(list(b.values()))
     assert np.allclose(va, vb, rtol=1e-9, atol=1e-9)
     assert sum(a[f"wheel[{j}].derailed"] for j in range(1, 9)) > 0                  # flags from a derailed state
+
+
+def test_outputs_in_one_call_equal_the_assembled_outputs_bit_for_bit(derailed):
+    """output_array in one compiled call (vstep.c vs_outputs) against output_array_assembled (body offsets,
+    contact result, extras and track outputs assembled in numpy from their compiled parts) after every step of
+    a derailing run with the front frame on the ground and a wall force on a control point: the same numbers
+    bit for bit, and the same effect on the contact's diagnostics accumulator (one evaluation each)."""
+    from vehicle_component.contact.model import ContactResult
+
+    m, state = derailed
+    m.restore_state(state)
+    y = m._y.copy()
+    y[5] -= 0.45                                   # front bogie frame lowered: its parts on the ground
+    m.set_state_vector(y)
+    F = np.zeros((m.n_cp, 3))
+    F[5] = (1e3, -2e4, 5e3)
+    m.set_cp_forces_N(F)
+    seen = np.zeros(4)
+    for k in range(150):
+        if k == 20:
+            m.fail_element("journal.ws2.left", m.time_s)
+        m.step(STEP_S)
+        acc0 = m.contact._acc.copy()
+        fast = m.output_array()
+        acc1 = m.contact._acc.copy()
+        res, s = m.contact_result()                 # the one call's contact, kept as contact_result
+        assert isinstance(res, ContactResult)
+        m._last_contact = None
+        m.contact._acc[:] = acc0                    # as before the one call
+        ref = m.output_array_assembled()
+        acc2 = m.contact._acc.copy()
+        assert np.array_equal(fast, ref), (k, np.flatnonzero(fast != ref))
+        assert np.array_equal(res.Q_N, m.contact_result()[0].Q_N) and np.array_equal(s, m.contact_result()[1])
+        assert np.array_equal(acc1, acc2)
+        o = dict(zip(m.output_names(), fast))
+        seen = np.maximum(seen, [max(o[f"wheel[{j}].derailed"] for j in range(1, 9)), o["diag.max_overlap_track_m"],
+                                 o["diag.max_overlap_frame_m"], abs(o["track.speed_loss"])])
+    assert seen[0] == 1.0 and seen[1] > 0 and seen[3] > 0        # derailed wheels, part overlaps, speed loss
