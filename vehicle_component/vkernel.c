@@ -9,24 +9,44 @@
 static const double G1 = 0.21132486540518711775;  /* 0.5 - 0.5/sqrt(3) */
 static const double G2 = 0.78867513459481288225;  /* 0.5 + 0.5/sqrt(3) */
 
-static void rotation(const double *ang, double *R) {
-    double sps = sin(ang[0]), cps = cos(ang[0]), sph = sin(ang[1]), cph = cos(ang[1]);
-    double sth = sin(ang[2]), cth = cos(ang[2]);
+/* R from the sines and cosines of the three angles: sc = (sin, cos) of ang[0], ang[1], ang[2] */
+static void rotation_sc(const double *sc, double *R) {
+    double sps = sc[0], cps = sc[1], sph = sc[2], cph = sc[3], sth = sc[4], cth = sc[5];
     double a = sps * sph, b = cps * sph;
     R[0] = cps * cth - a * sth; R[1] = -sps * cph; R[2] = cps * sth + a * cth;
     R[3] = sps * cth + b * sth; R[4] = cps * cph; R[5] = sps * sth - b * cth;
     R[6] = -cph * sth;          R[7] = sph;       R[8] = cph * cth;
 }
 
+static void trig(const double *ang, double *sc) {
+    for (int i = 0; i < 3; i++) {
+        sc[2 * i] = sin(ang[i]);
+        sc[2 * i + 1] = cos(ang[i]);
+    }
+}
+
+static void rotation(const double *ang, double *R) {
+    double sc[6];
+    trig(ang, sc);
+    rotation_sc(sc, R);
+}
+
 /* the same, for vstep.c */
 void vk_rotation(const double *ang, double *R) { rotation(ang, R); }
 
-static void angle_rates(const double *ang, const double *w, double *out) {
-    double s2 = sin(ang[2]), c2 = cos(ang[2]);
-    double psid = (c2 * w[2] - s2 * w[0]) / cos(ang[1]);
+/* the angle rates from the body rates w, with sc the sines and cosines of the angles (trig) */
+static void angle_rates_sc(const double *sc, const double *w, double *out) {
+    double s2 = sc[4], c2 = sc[5];
+    double psid = (c2 * w[2] - s2 * w[0]) / sc[3];
     out[0] = psid;
     out[1] = c2 * w[0] + s2 * w[2];
-    out[2] = w[1] - sin(ang[1]) * psid;
+    out[2] = w[1] - sc[2] * psid;
+}
+
+static void angle_rates(const double *ang, const double *w, double *out) {
+    double sc[6];
+    trig(ang, sc);
+    angle_rates_sc(sc, w, out);
 }
 
 static void angles_from_matrix(const double *R, double *out) {
@@ -237,10 +257,11 @@ void vk_rhs(double t, const double *y, double traction,
             int ncp, const int *cpb, const double *cpl, const double *cpF, int cp_active,
             int use_contact, const double *cF, const double *cM, const double *Tc,
             double *out) {
-    double R[NB][9], wg[NB][3], force[NB][3], torque[NB][3];
+    double R[NB][9], wg[NB][3], force[NB][3], torque[NB][3], sc[NB][6];
     const double *r = y, *ang = y + 21, *v = y + 42, *w = y + 63;
     for (int b = 0; b < NB; b++) {
-        rotation(ang + 3 * b, R[b]);
+        trig(ang + 3 * b, sc[b]);            /* sin and cos of each angle once: R and the angle rates */
+        rotation_sc(sc[b], R[b]);
         mv(R[b], w + 3 * b, wg[b]);
         force[b][0] = force[b][1] = 0.0;
         force[b][2] = -mass[b] * gravity;
@@ -383,7 +404,7 @@ void vk_rhs(double t, const double *y, double traction,
         mtv(R[b], torque[b], taub);
         for (int a = 0; a < 3; a++) Jw[a] = Jb[a] * wb[a];
         cross(wb, Jw, gyro);
-        angle_rates(ang + 3 * b, wb, angd);
+        angle_rates_sc(sc[b], wb, angd);
         for (int a = 0; a < 3; a++) {
             if (fixed[b]) {
                 out[3 * b + a] = 0.0;
