@@ -148,17 +148,19 @@ class WallModel:
             p0, v0 = self._p0, self._v0
             reach = (np.hypot(p0[:, 0] - self._center[0], p0[:, 1] - self._center[1]) - self._R_struck_m
                      + np.hypot(v0[:, 0], v0[:, 1]) * dt_s)
-            near = np.flatnonzero(self._active & (reach > -margin))
-            has_near = near.size > 0
+            near = self._active & (reach > -margin)
+            has_near = bool(near.any())
             if has_near:  # (i, x0, y0, z0, vx, vy, vz) in Python floats for the sub-step loop
+                near = np.flatnonzero(near)
                 near_pts = [(i, *pv) for i, pv in zip(near.tolist(), self._pv[near].tolist())]
         self._last_candidates = []
         quiet = not has_near and self.integrator.at_rest()
         if quiet:
             # the wall is exactly at rest and nothing can touch it: every sub-step would return x = ẋ = 0
-            self._clear_contacts()
-            self._force_start.fill(0.0)
-            self._force_sum.fill(0.0)
+            if not self._quiet:      # after a quiet step all of these are zero (restore_state resets _quiet)
+                self._clear_contacts()
+                self._force_start.fill(0.0)
+                self._force_sum.fill(0.0)
             self.time_s += dt_s
         else:
             self._force_start[:] = self._force
