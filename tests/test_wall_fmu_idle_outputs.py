@@ -32,18 +32,23 @@ def _expected(m: WallModel, p, v, active, names):
     return np.array([float(val[n]) for n in names])
 
 
-def test_idle_outputs_follow_the_model_through_impact_and_restore(builtin_fmus):
+def _wall_and_model(builtin_fmus):
+    """Wall.fmu in initialization mode, its cp[1] input batch, its output names and batch, and a WallModel
+    of the same (default) configuration with point 1 active, the only point the FMU is given."""
     w = FmuAdapter("w", builtin_fmus["wall"])
     w.instantiate()
     w.setup_experiment(0.0, 1.0)
     w.enter_initialization_mode()
+    ins = w.batch([f"cp[1].{c}" for c in ("x", "y", "z", "vx", "vy", "vz")])
+    names = [n for n, x in w.variables.items() if x.causality == "output"]
+    active = np.zeros(N_POINTS, dtype=bool)
+    active[0] = True
+    return w, ins, names, w.real_batch(names), WallModel(WallConfig(), n_points=N_POINTS), active
+
+
+def test_idle_outputs_follow_the_model_through_impact_and_restore(builtin_fmus):
+    w, ins, names, outs, ref, active = _wall_and_model(builtin_fmus)
     try:
-        ins = w.batch([f"cp[1].{c}" for c in ("x", "y", "z", "vx", "vy", "vz")])
-        names = [n for n, x in w.variables.items() if x.causality == "output"]
-        outs = w.real_batch(names)
-        ref = WallModel(WallConfig(), n_points=N_POINTS)
-        active = np.zeros(N_POINTS, dtype=bool)
-        active[0] = True
         pv = np.zeros((N_POINTS, 6))
         pv[0] = [0.0, 5500.0 - R_FACE_M + 0.3, 0.5, 80.0, 0.0, 0.0]   # 0.3 m short of the face, running along it
         ins.values[:] = pv[0]
@@ -89,17 +94,8 @@ def test_idle_outputs_follow_the_model_through_impact_and_restore(builtin_fmus):
 def test_outside_flag_clears_on_the_first_idle_step(builtin_fmus):
     """A point beyond the wall line above the wall's top (flagged outside, no force, the wall stays at rest),
     then back on the track side: the first idle step after it clears the flag in the FMU's outputs too."""
-    w = FmuAdapter("w", builtin_fmus["wall"])
-    w.instantiate()
-    w.setup_experiment(0.0, 1.0)
-    w.enter_initialization_mode()
+    w, ins, names, outs, ref, active = _wall_and_model(builtin_fmus)
     try:
-        ins = w.batch([f"cp[1].{c}" for c in ("x", "y", "z", "vx", "vy", "vz")])
-        names = [n for n, x in w.variables.items() if x.causality == "output"]
-        outs = w.real_batch(names)
-        ref = WallModel(WallConfig(), n_points=N_POINTS)
-        active = np.zeros(N_POINTS, dtype=bool)
-        active[0] = True
         pv = np.zeros((N_POINTS, 6))
         w.exit_initialization_mode()
         flags = []
