@@ -19,7 +19,9 @@ The model is (re)built from the parameters on entering initialization mode. ``ca
 state is ``WallModel.save_state()`` plus the inputs and their set-flags. The wall's messages (first impact,
 points outside the modelled portion) go to the FMU logger. Output and input lists are moved vectorised
 (``dcw_fmu_support.FastReals``); outputs are computed after a step only when read, by group (``LazyReals``),
-and the rollback state holds the model state and the inputs, no outputs.
+the forces, moments and nodal fields only when the model's ``output_epoch`` changed since they were filled
+(it stays while the wall is at rest with nothing near), and the rollback state holds the model state and the
+inputs, no outputs.
 """
 import math
 

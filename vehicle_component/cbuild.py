@@ -1,7 +1,7 @@
 """The compiled kernels of the vehicle: one plain shared library, built when the package is installed.
 
 Sources (C99, libm only): vkernel.c (right-hand side, kinematics, track), vstep.c (whole RK4 steps in one
-call), contact/kernel.c (wheel–rail contact), contact/body_track.c (bogie-frame parts against the rails and
+call, and the outputs on flat ground in one call), contact/kernel.c (wheel–rail contact), contact/body_track.c (bogie-frame parts against the rails and
 the ground), track_structure/tkernel.c (sleepers, ballast, rails) and
 kernels_id.c (the hash of these sources, compiled in). ``pip install .`` / ``pip install -e .`` build the
 library with setuptools (setup.py: an Extension linked as a plain shared library and loaded with ctypes, no

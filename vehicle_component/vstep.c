@@ -9,6 +9,8 @@
  * (vs_body_track). Same operations in the same order as the Python-driven path, so the results are
  * bit-identical (tests/test_vstep.py).
  *
+ * vs_outputs: VehicleModel.output_array on flat ground in one call over the same functions.
+ *
  * A step with non-finite contact inputs is not committed: the call returns the number of steps done and the
  * caller runs the rest on the Python-driven path (which raises the contact's clear error). */
 #include <math.h>

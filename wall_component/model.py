@@ -11,7 +11,9 @@ Cost: only points that can reach the wall within the step (their distance from t
 travel, against a bound of the wall deflection plus 1 mm) enter the contact search, which runs per point in
 Python floats; a step with the wall exactly at rest and no such point skips the integration (exact).
 Derived outputs (moments, node fields, point geometry: three groups) are computed once per step, each group
-on its first access only.
+on its first access only; `output_epoch` changes whenever a step or a restore may change the wall state or the
+point forces (a step of the wall at rest with nothing near, after such a step, changes neither), so that a
+reader can keep what it filled at the same epoch (Wall.fmu).
 
 Output timing: every output is the end-of-step value (time t + dt), e.g. `force_on_points_N` is the force
 at the points' extrapolated positions p + v·dt against the wall state at t + dt. `mean_force_on_points_N`
