@@ -14,7 +14,8 @@ other observers). Initialization (FMU load, vehicle steady state) is reported ap
 Floor: the vehicle and wall libraries called directly in one Python loop, as the FMUs call them
 (benchmarks/master_overhead.py ``direct_seconds_per_step``: no FMI, no master, no outputs, no log), per 0.4 ms
 step before the impact — the floor of today's component code, not a fully compiled step.
-Medians over the repeats, with the 1-minute load average before and after each run.
+Medians over the repeats, with the 1-minute load average before and after each run; ``real_time_factor_cpu``
+(simulated time / process CPU time, writer thread included) is the figure a shared machine disturbs least.
 """
 from __future__ import annotations
 
@@ -122,7 +123,7 @@ def one_run(variant: str, stop_s: float, out: Path) -> dict:
     phases = dict(timer.sums)
     phases["master's own code and other observers"] = timer.stepping - sum(timer.sums.values())
     return {"variant": variant, "wall_s": wall, "cpu_s": cpu, "init_s": timer.init, "stepping_s": timer.stepping,
-            "stepping_cpu_s": timer.cpu_stepping, "real_time_factor": sim / wall,
+            "stepping_cpu_s": timer.cpu_stepping, "real_time_factor": sim / wall, "real_time_factor_cpu": sim / cpu,
             "real_time_factor_stepping": sim / timer.stepping, "steps": r.steps,
             "stepping_per_0p4ms_s": timer.stepping / (sim / 4.0e-4),
             "phase_share": {k: v / timer.stepping for k, v in sorted(phases.items(), key=lambda kv: -kv[1])},
@@ -141,6 +142,7 @@ def summarize(runs: list[dict], floor_s: list[float]) -> dict:
         rs = [r for r in runs if r["variant"] == variant]
         med = {k: statistics.median(r[k] for r in rs) for k in ("wall_s", "cpu_s", "init_s", "stepping_s",
                                                                "stepping_cpu_s", "real_time_factor",
+                                                               "real_time_factor_cpu",
                                                                "real_time_factor_stepping", "stepping_per_0p4ms_s")}
         phases = {k: statistics.median(r["phase_share"].get(k, 0.0) for r in rs) for k in rs[0]["phase_share"]}
         med["phase_share"] = phases
