@@ -207,8 +207,11 @@ class FastReals:
 
     def get(self, vrs):
         """Values for ``vrs`` if all are registered outputs, else None (use the slow path)."""
-        _, pos, ok, _ = self.read_entry(vrs)
-        return self.out[pos].tolist() if ok else None
+        return self.values(self.read_entry(vrs))
+
+    def values(self, entry):
+        """The values of a `read_entry` if all are registered outputs, else None."""
+        return self.out[entry[1]].tolist() if entry[2] else None
 
     def set(self, vrs, values) -> bool:
         _, pos, ok, _ = self._lookup(self._inp_memo, self._vr_inp, vrs)

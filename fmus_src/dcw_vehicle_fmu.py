@@ -256,14 +256,14 @@ class Vehicle(Fmi2Slave):
     def get_real(self, vrs):
         if self.model is None:
             return super().get_real(vrs)
-        if self._stale and self._reads_outputs(vrs):
+        entry = self.io.read_entry(vrs)          # remembered for the lists read last (FastReals)
+        if self._stale and self._reads_outputs(entry):
             self._refresh_outputs()
-        vals = self.io.get(vrs)
+        vals = self.io.values(entry)
         return vals if vals is not None else super().get_real(vrs)
 
-    def _reads_outputs(self, vrs):
-        """Whether vrs holds one of the outputs() values (kept with the entry of the list, FastReals.read_entry)."""
-        entry = self.io.read_entry(vrs)          # remembered for the lists read last (FastReals)
+    def _reads_outputs(self, entry):
+        """Whether the list of a FastReals.read_entry holds one of the outputs() values (kept in the entry)."""
         if entry[3] is None:
             entry[3] = bool((entry[1] >= self.out_start).any())
         return entry[3]
