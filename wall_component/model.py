@@ -144,8 +144,10 @@ class WallModel:
         # size), plus twice its largest rate times dt, plus 1 mm
         has_near = False
         near_pts = margin = x_max = v_max = None
+        at_rest = integ.at_rest()
         if self._active.any():
-            x_max, v_max = np.abs(integ.state[:2]).max(axis=1).tolist()
+            # x = ẋ = 0 exactly at rest: their largest magnitudes are 0
+            x_max, v_max = (0.0, 0.0) if at_rest else np.abs(integ.state[:2]).max(axis=1).tolist()
             margin = (1.0 + self._max_element_m) * (x_max + 2.0 * dt_s * v_max) + 1e-3
             p0, v0 = self._p0, self._v0
             reach = (np.hypot(p0[:, 0] - self._center[0], p0[:, 1] - self._center[1]) - self._R_struck_m
@@ -156,7 +158,7 @@ class WallModel:
                 near = np.flatnonzero(near)
                 near_pts = [(i, *pv) for i, pv in zip(near.tolist(), self._pv[near].tolist())]
         self._last_candidates = []
-        quiet = not has_near and self.integrator.at_rest()
+        quiet = not has_near and at_rest
         if quiet:
             # the wall is exactly at rest and nothing can touch it: every sub-step would return x = ẋ = 0
             if not self._quiet:      # after a quiet step all of these are zero (restore_state resets _quiet)
