@@ -1,7 +1,8 @@
-"""Builds the compiled kernels (vehicle_component/cbuild.py) as one plain shared library loaded by ctypes.
+"""Builds the compiled kernels (vehicle_component/cbuild.py) and the MCAP log's record builder
+(orchestrator/log/logrec_lib.py), each as one plain shared library loaded by ctypes.
 
 The rest of the packaging is in pyproject.toml. A setuptools Extension is used only for its compiler driver:
-the library has no Python module init (no Python C API, loaded with ctypes), so its file name carries no
+a library has no Python module init (no Python C API, loaded with ctypes), so its file name carries no
 ABI tag and its exported symbols are the C functions. A missing or failing C compiler stops the install.
 """
 import importlib.util
@@ -17,6 +18,9 @@ HERE = Path(__file__).resolve().parent
 _spec = importlib.util.spec_from_file_location("_dcw_cbuild", HERE / "vehicle_component" / "cbuild.py")
 cbuild = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(cbuild)
+_spec = importlib.util.spec_from_file_location("_dcw_logrec_lib", HERE / "orchestrator" / "log" / "logrec_lib.py")
+logrec = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(logrec)
 
 
 class BuildCtypesLibrary(build_ext):
@@ -27,7 +31,8 @@ class BuildCtypesLibrary(build_ext):
 
     def get_ext_filename(self, fullname):
         parts = fullname.split(".")
-        return str(Path(*parts[:-1], cbuild.library_filename()))
+        suffix = {"Windows": ".dll", "Darwin": ".dylib"}.get(platform.system(), ".so")
+        return str(Path(*parts[:-1], parts[-1] + suffix))
 
     def copy_file(self, infile, outfile, *args, **kwargs):
         """Replace the library atomically: a process that has it loaded keeps its (unlinked) copy."""
@@ -43,7 +48,7 @@ class BuildCtypesLibrary(build_ext):
         try:
             super().run()
         except Exception as exc:      # distutils' CompileError / LinkError / missing compiler
-            raise SystemExit(f"dcw-cosim: the compiled kernels could not be built ({exc}); a C compiler (cc/gcc) "
+            raise SystemExit(f"dcw-cosim: the compiled kernels or log record builder could not be built ({exc}); a C compiler (cc/gcc) "
                              "is needed to install dcw-cosim") from None
 
 
@@ -56,4 +61,13 @@ kernels = Extension(
     export_symbols=[],
 )
 
-setup(ext_modules=[kernels], cmdclass={"build_ext": BuildCtypesLibrary})
+log_records = Extension(
+    f"orchestrator.log.{logrec.LIB_STEM}",
+    sources=[f"orchestrator/log/{s}" for s in logrec.SOURCES if s.endswith(".c")],
+    define_macros=[("DCW_LOGREC_HASH", f'"{logrec.sources_hash(HERE / "orchestrator" / "log")}"')],
+    extra_compile_args=["-O2"] if platform.system() != "Windows" else [],
+    libraries=["m"] if platform.system() != "Windows" else [],
+    export_symbols=[],
+)
+
+setup(ext_modules=[kernels, log_records], cmdclass={"build_ext": BuildCtypesLibrary})
