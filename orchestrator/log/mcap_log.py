@@ -57,6 +57,7 @@ import numpy as np
 
 from ..errors import CosimError
 from ..master.observers import Observer
+from . import logrec_lib
 from .mcap_file import McapFile
 from .signal_batch import BatchTopic, build_records
 from .signal_buffer import SignalBuffer
@@ -64,6 +65,17 @@ from .signal_json import SignalMessage, record_json
 from .string_topics import StringTopics
 
 TOOL_VERSION = "0.1.0"
+
+
+def record_builder(topics):
+    """The compiled record builder of a log's signal topics (orchestrator/log/batch_records.py); a missing
+    or stale library is a clear error (CosimError) naming the rebuild command."""
+    from .batch_records import RecordBuilder
+
+    try:
+        return RecordBuilder(topics)
+    except logrec_lib.LogRecordsLibraryError as exc:
+        raise CosimError(str(exc)) from None
 
 
 def _ns(t: float) -> int:
@@ -131,6 +143,7 @@ class McapSink:
         self._batch_topics: list[BatchTopic | None] = []
         self._pending = SignalBuffer([])
         self._pending_since = time.monotonic()
+        self._builder = None              # the compiled record builder (None: the Python reference path)
 
     def header(self, metadata: dict, attachments: list, topics: list) -> None:
         """metadata {name: {k: v}}, attachments [(name, media_type, t, data)], topics [(topic, schema_name,
@@ -147,6 +160,8 @@ class McapSink:
             self._messages.append(message)
             self._batch_topics.append(None if message is None else BatchTopic(self._cids[-1], message.keys))
         self._pending = SignalBuffer([None if names is None else len(names) for *_, names in topics])
+        if not logrec_lib.python_requested():
+            self._builder = record_builder(self._batch_topics)
 
     def _write(self, tid: int, t: float, data: bytes) -> None:
         ns = _ns(t)
@@ -156,8 +171,11 @@ class McapSink:
     def _write_batch(self, batch: list) -> None:
         """The records of a ``SignalBuffer.take()``."""
         w = self._writer
-        blob, channels, times_ns, lengths = build_records([self._batch_topics[b[0]] for b in batch],
-                                                          [b[1:] for b in batch], w.sequence)
+        if self._builder is not None:
+            blob, channels, times_ns, lengths = self._builder.build(batch, w.sequence)
+        else:
+            blob, channels, times_ns, lengths = build_records([self._batch_topics[b[0]] for b in batch],
+                                                              [b[1:] for b in batch], w.sequence)
         w.sequence += len(lengths)
         w.add_records(blob, channels, times_ns, lengths)
         self._maybe_flush()
@@ -372,6 +390,8 @@ class ProcessSink:
     def __init__(self, path, compression="zstd", chunk_size=1 << 20, flush_interval_s=1.0):
         import multiprocessing as mp
 
+        if not logrec_lib.python_requested():
+            record_builder([])            # a missing record builder is reported here, not by the child
         ctx = mp.get_context("spawn")
         self._conn, child = _pipe(ctx)
         self._proc = ctx.Process(target=_writer_process, args=(child, (str(path), compression, chunk_size,
