@@ -4,6 +4,8 @@ interleaved repeats:
 
 - ``logged``: ``run()`` of the scenario with every signal logged (default thread writer);
 - ``logged_process``: the same with ``logging.writer: process`` (rendering and writing in a child process);
+- ``logged_python`` (with ``--python-records``): ``logged`` with the batches' records built by the Python
+  reference path (env ``DCW_COSIM_LOG_RECORDS=python``) instead of the compiled record builder;
 - ``no_log``: the same with logging off (``cosim run --no-log``);
 - ``plain``: a plain fmpy loop over the same two FMUs (FMU2Slave, preallocated ctypes arrays, one get and one
   set per FMU per step, fmi2DoStep through fmpy's wrappers as the master calls it).
@@ -15,7 +17,7 @@ With ``--cli``, also the real command line (``cli_logged``, ``cli_no_log``: ``py
 in a subprocess, supervised by the crash guard whose breadcrumb is written around every FMI call): its wall time
 for ``2 * steps`` steps minus that for ``steps`` steps, divided by ``steps``, so that the start-up cancels.
 
-    python benchmarks/trivial_pair.py [--steps 20000] [--repeats 5] [--cli]
+    python benchmarks/trivial_pair.py [--steps 20000] [--repeats 5] [--cli] [--python-records]
     DCW_COSIM_TREE=<other checkout> python benchmarks/trivial_pair.py ...   (that tree's master, same FMUs)
 """
 from __future__ import annotations
@@ -86,11 +88,20 @@ class _Stepping:
         self._ex.run_steps, self._ex.finish = self._steps, self._finish
 
 
-def cosim_per_step(scenario: Path, steps: int, log: bool, out: Path, writer: str = "thread") -> float:
+def cosim_per_step(scenario: Path, steps: int, log: bool, out: Path, writer: str = "thread",
+                   python_records: bool = False) -> float:
     s, infos = load_scenario(scenario)
     s.logging.writer = writer
-    with _Stepping() as timer:
-        r = run(s, infos, out_dir=out, log=log)
+    before = os.environ.pop("DCW_COSIM_LOG_RECORDS", None)
+    if python_records:
+        os.environ["DCW_COSIM_LOG_RECORDS"] = "python"
+    try:
+        with _Stepping() as timer:
+            r = run(s, infos, out_dir=out, log=log)
+    finally:
+        os.environ.pop("DCW_COSIM_LOG_RECORDS", None)
+        if before is not None:
+            os.environ["DCW_COSIM_LOG_RECORDS"] = before
     if not r.ok:
         raise RuntimeError(r.error)
     return timer.seconds / steps
@@ -167,7 +178,7 @@ def plain_per_step(osc_path: Path, spring_path: Path, steps: int, params: dict) 
 
 
 def measure(steps: int = 20000, repeats: int = 5, work: Path | None = None, process: bool = True,
-            cli: bool = False) -> dict:
+            cli: bool = False, python_records: bool = False) -> dict:
     """Medians over interleaved repeats of the three ways, µs per step, and the ratios to the plain loop."""
     work = work or ROOT / "build" / "bench" / "trivial_pair"
     osc, spring = build_pair(work / "fmus")
@@ -175,12 +186,15 @@ def measure(steps: int = 20000, repeats: int = 5, work: Path | None = None, proc
     scenario.write_text(SCENARIO.format(osc=osc, spring=spring, stop=steps * 1.0e-3))
     times: dict[str, list[float]] = {"plain": [], "no_log": [], "logged": []}
     times.update({"logged_process": []} if process else {})
+    times.update({"logged_python": []} if python_records else {})
     times.update({"cli_no_log": [], "cli_logged": []} if cli else {})
     load = [os.getloadavg()[0]]
     for _ in range(repeats):
         times["plain"].append(plain_per_step(osc, spring, steps, {"x0": 1.0, "kc": 0.5}))
         times["no_log"].append(cosim_per_step(scenario, steps, False, work / "no_log"))
         times["logged"].append(cosim_per_step(scenario, steps, True, work / "logged"))
+        if python_records:
+            times["logged_python"].append(cosim_per_step(scenario, steps, True, work / "logged_py", python_records=True))
         if process:
             times["logged_process"].append(cosim_per_step(scenario, steps, True, work / "logged_p", "process"))
         if cli:
@@ -193,6 +207,7 @@ def measure(steps: int = 20000, repeats: int = 5, work: Path | None = None, proc
             "ratio_logged_to_plain": med["logged"] / med["plain"],
             "ratio_logged_process_to_plain": med.get("logged_process", math.nan) / med["plain"],
             "ratio_no_log_to_plain": med["no_log"] / med["plain"],
+            **({"ratio_logged_python_to_plain": med["logged_python"] / med["plain"]} if python_records else {}),
             **({"ratio_cli_logged_to_plain": med["cli_logged"] / med["plain"],
                 "ratio_cli_no_log_to_plain": med["cli_no_log"] / med["plain"]} if cli else {})}
 
@@ -203,8 +218,10 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--no-process", action="store_true", help="skip the process-writer variant")
     ap.add_argument("--cli", action="store_true", help="also the real command line (crash guard included)")
+    ap.add_argument("--python-records", action="store_true", help="also the Python reference record builder")
     a = ap.parse_args(argv)
-    print(json.dumps(measure(a.steps, a.repeats, process=not a.no_process, cli=a.cli), indent=2))
+    print(json.dumps(measure(a.steps, a.repeats, process=not a.no_process, cli=a.cli,
+                             python_records=a.python_records), indent=2))
     return 0
 
 
