@@ -4,7 +4,8 @@ The same bytes as ``build_records`` (orchestrator/log/signal_batch.py, the Pytho
 the tests and selectable with env ``DCW_COSIM_LOG_RECORDS=python``): per batch, numpy lays the messages out
 in file order (the order they were given: their call numbers) as arrays of topic, time and where each
 message's values start, and one ctypes call writes every record: the per-message work holds no GIL, so in
-the writer thread it runs beside the master.
+the writer thread it runs beside the master. The rows of row topics (``SignalBuffer.set_rows``) go to the
+record writer as they were recorded (``RowBatch``: their bytes and times), without passing through numpy.
 """
 from __future__ import annotations
 
@@ -42,8 +43,13 @@ class RecordBuilder:
         key_bytes = np.array([sum(map(len, tp.keys)) if tp is not None else 0 for tp in topics], dtype=np.int64)
         self._bound = _RECORD_FIXED + _NUMBER_MAX * self._nvals.astype(np.int64) + key_bytes   # bytes a message
 
+    def _call_args(self):
+        return (_ptr(self._channel), _ptr(self._nvals), _ptr(self._key0), _ptr(self._key_at), self._keys)
+
     def build(self, batch: list, first_sequence: int):
         """(blob, channel ids, log times [ns], record lengths) of a ``SignalBuffer.take()``, in file order."""
+        if len(batch) == 1 and type(batch[0]) is RowBatch:
+            return self._build_rows(batch[0], first_sequence)
         counts = [len(b[1]) for b in batch]
         n = sum(counts)
         if not n:
@@ -62,13 +68,51 @@ class RecordBuilder:
         out = bytearray(cap)
         channels, times_ns, lengths = (np.empty(n, dtype=np.int64) for _ in range(3))
         written = self._lib.dcw_log_records(
-            n, _ptr(topic), _ptr(t), _ptr(value_at), _ptr(values), _ptr(self._channel), _ptr(self._nvals),
-            _ptr(self._key0), _ptr(self._key_at), self._keys, first_sequence,
-            ctypes.addressof(ctypes.c_char.from_buffer(out)) if cap else None, cap,
-            _ptr(channels), _ptr(times_ns), _ptr(lengths))
-        if written < 0:
-            raise RuntimeError(f"the record builder's bound was too small at message {-1 - written} of {n}")
-        return memoryview(out)[:written], channels, times_ns, lengths
+            n, _ptr(topic), _ptr(t), _ptr(value_at), _ptr(values), *self._call_args(), first_sequence,
+            _address(out), cap, _ptr(channels), _ptr(times_ns), _ptr(lengths))
+        return _result(out, written, n, channels, times_ns, lengths)
+
+    def _build_rows(self, rows: "RowBatch", first_sequence: int):
+        n = rows.rows * len(rows.tids)
+        cap = int(self._bound[rows.tids].sum()) * rows.rows
+        out = bytearray(cap)
+        channels, times_ns, lengths = (np.empty(n, dtype=np.int64) for _ in range(3))
+        written = self._lib.dcw_rows_build(
+            rows.rows, rows.width, _ptr(rows.t), rows.values, len(rows.tids), _ptr(rows.tids), _ptr(rows.at),
+            *self._call_args(), first_sequence, _address(out), cap, _ptr(channels), _ptr(times_ns), _ptr(lengths))
+        return _result(out, written, n, channels, times_ns, lengths)
+
+
+def _address(buf: bytearray):
+    return ctypes.addressof(ctypes.c_char.from_buffer(buf)) if len(buf) else None
+
+
+def _result(out: bytearray, written: int, n: int, channels, times_ns, lengths):
+    if written < 0:
+        raise RuntimeError(f"the record builder's bound was too small at message {-1 - written} of {n}")
+    return memoryview(out)[:written], channels, times_ns, lengths
+
+
+class RowBatch:
+    """The rows of row topics taken from a ``SignalBuffer``: ``rows`` steps at times ``t`` [s] (float64), each
+    a row of ``width`` float64 values in ``values`` (bytes); topic ``tids[c]``'s values at offset ``at[c]``."""
+
+    def __init__(self, t: np.ndarray, values: bytes, tids: list[int], sizes: list[int]):
+        self.t = np.ascontiguousarray(t, dtype=np.float64)
+        self.rows, self.width = len(self.t), sum(sizes)
+        if len(values) != 8 * self.rows * self.width:
+            raise ValueError(f"{len(values) // 8} values for {self.rows} rows of {self.width} signals")
+        self.values = values
+        self.tids = np.array(tids, dtype=np.int32)
+        self.at = np.concatenate(([0], np.cumsum(sizes)[:-1])).astype(np.int64)
+
+    def split(self) -> list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
+        """The batch as ``SignalBuffer.take`` gives other topics: (tid, call numbers, times, values (n, m))."""
+        block = np.frombuffer(self.values, dtype=np.float64).reshape(self.rows, self.width)
+        base = np.arange(self.rows, dtype=np.int64) * len(self.tids)
+        ends = self.at.tolist()[1:] + [self.width]
+        return [(tid, base + c, self.t, block[:, at:end])
+                for c, (tid, at, end) in enumerate(zip(self.tids.tolist(), self.at.tolist(), ends))]
 
 
 def _file_order(keys: np.ndarray) -> np.ndarray:

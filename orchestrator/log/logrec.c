@@ -208,6 +208,37 @@ static inline int64_t time_ns(double t)
     return (int64_t)nearbyint(x);
 }
 
+/* One message record at p: channel id, m values at v with their keys ka[0..m] into keys, time t [s],
+ * sequence number seq; its log time [ns] into *ns. Returns the end of the record. */
+static char *write_message(char *p, int channel, int m, const int64_t *ka, const char *keys, double t,
+                           const double *v, uint64_t seq, int64_t *ns)
+{
+    char *rec = p;
+    p += 31;
+    memcpy(p, "{\"t\":", 5);
+    p += 5;
+    p += number_text(t, p);
+    for (int c = 0; c < m; c++) {
+        int64_t len = ka[c + 1] - ka[c];
+        memcpy(p, keys + ka[c], (size_t)len);
+        p += len;
+        p += number_text(v[c], p);
+    }
+    *p++ = '}';
+    int64_t data = (int64_t)(p - rec) - 31;
+    *ns = time_ns(t);
+    rec[0] = 0x05;
+    put_le(rec + 1, (uint64_t)(data + 22), 8);
+    put_le(rec + 9, (uint64_t)channel, 2);
+    put_le(rec + 11, seq, 4);
+    put_le(rec + 15, (uint64_t)*ns, 8);
+    put_le(rec + 23, (uint64_t)*ns, 8);
+    return p;
+}
+
+/* The most bytes the record of a message of m values with key_bytes of keys takes. */
+static inline int64_t record_bound(int m, int64_t key_bytes) { return 31 + 6 + NUMBER_MAX * (m + 1) + key_bytes; }
+
 /* The records of n signal messages in file order: message i is on topic topic[i] at time t[i] [s], its
  * values at values + value_at[i]. Topic j: channel id channel[j], nvals[j] values, their keys (,"name":)
  * key_at[key0[j] + v] .. key_at[key0[j] + v + 1] in keys. Sequence numbers from first_sequence. Writes at
@@ -223,31 +254,40 @@ int64_t dcw_log_records(int64_t n, const int32_t *topic, const double *t, const 
     for (int64_t i = 0; i < n; i++) {
         int j = topic[i], m = nvals[j];
         const int64_t *ka = key_at + key0[j];
-        if (end - p < 31 + 6 + NUMBER_MAX * (m + 1) + (ka[m] - ka[0]))
+        if (end - p < record_bound(m, ka[m] - ka[0]))
             return -1 - i;
-        char *rec = p;
-        p += 31;
-        memcpy(p, "{\"t\":", 5);
-        p += 5;
-        p += number_text(t[i], p);
-        const double *v = values + value_at[i];
-        for (int c = 0; c < m; c++) {
-            int64_t len = ka[c + 1] - ka[c];
-            memcpy(p, keys + ka[c], (size_t)len);
-            p += len;
-            p += number_text(v[c], p);
-        }
-        *p++ = '}';
-        int64_t data = (int64_t)(p - rec) - 31, ns = time_ns(t[i]);
-        rec[0] = 0x05;
-        put_le(rec + 1, (uint64_t)(data + 22), 8);
-        put_le(rec + 9, (uint64_t)channel[j], 2);
-        put_le(rec + 11, (uint64_t)(first_sequence + i), 4);
-        put_le(rec + 15, (uint64_t)ns, 8);
-        put_le(rec + 23, (uint64_t)ns, 8);
+        char *q = write_message(p, channel[j], m, ka, keys, t[i], values + value_at[i],
+                                (uint64_t)(first_sequence + i), times_ns_out + i);
         channels_out[i] = channel[j];
-        times_ns_out[i] = ns;
-        lengths_out[i] = data + 31;
+        lengths_out[i] = q - p;
+        p = q;
+    }
+    return (int64_t)(p - out);
+}
+
+/* The records of a batch of row topics (orchestrator/log/signal_buffer.py, ``set_rows``): ``rows`` steps at
+ * times t [s], each a row of ``width`` values at v; step by step, and in a step topic by topic (n_topics
+ * topics: topic c on tids[c], its values at offset at[c] of the row), the order the Python path gives them.
+ * Topics described, output and return value as for dcw_log_records. */
+int64_t dcw_rows_build(int64_t rows, int64_t width, const double *t, const double *v, int32_t n_topics,
+                       const int32_t *tids, const int64_t *at, const int32_t *channel, const int32_t *nvals,
+                       const int64_t *key0, const int64_t *key_at, const char *keys, int64_t first_sequence,
+                       char *out, int64_t cap, int64_t *channels_out, int64_t *times_ns_out, int64_t *lengths_out)
+{
+    char *p = out, *end = out + cap;
+    int64_t i = 0;
+    for (int64_t r = 0; r < rows; r++) {
+        for (int32_t c = 0; c < n_topics; c++, i++) {
+            int j = tids[c], m = nvals[j];
+            const int64_t *ka = key_at + key0[j];
+            if (end - p < record_bound(m, ka[m] - ka[0]))
+                return -1 - i;
+            char *q = write_message(p, channel[j], m, ka, keys, t[r], v + r * width + at[c],
+                                    (uint64_t)(first_sequence + i), times_ns_out + i);
+            channels_out[i] = channel[j];
+            lengths_out[i] = q - p;
+            p = q;
+        }
     }
     return (int64_t)(p - out);
 }

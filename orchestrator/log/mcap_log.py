@@ -205,6 +205,7 @@ class McapSink:
         """Row topics (``SignalBuffer.set_rows``) and the function ``record(_, t)`` that records one message
         on each (and writes the batch when it is full or old)."""
         self._pending.set_rows(tids, sources)
+        self._pending.row_batch = self._builder is not None
         return self._pending.row_recorder(self.BATCH_SECONDS, self.write_pending)
 
     @property

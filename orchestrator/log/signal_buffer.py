@@ -11,7 +11,8 @@ new arrays (the buffers are reused at once).
 *Row topics* (``set_rows``): small topics written together at every logged step from fixed float64
 arrays (e.g. a simulator's ``real_values``); ``row_recorder``'s function appends the bytes of all of them to
 one bytearray (one join and one extend a step: no Python float is made), read back with ``np.frombuffer`` when the
-batch is taken.
+batch is taken; with ``row_batch`` set, ``take`` hands them over unsplit, as one ``RowBatch``
+(orchestrator/log/batch_records.py: the compiled record builder reads the bytes as they are).
 """
 from __future__ import annotations
 
@@ -40,6 +41,7 @@ class SignalBuffer:
         self.topics = [None if m is None else _Topic(m, cap) for m in sizes]
         self.calls = 0
         self.full = False
+        self.row_batch = False
         self.set_rows([], [])
 
     def set_rows(self, tids: list[int], sources: list[np.ndarray]) -> None:
@@ -129,20 +131,14 @@ class SignalBuffer:
         return out
 
     def _take_rows(self) -> list:
+        from .batch_records import RowBatch
+
         n = len(self.row_t)
         if not n:
             return []
-        width = sum(self.row_sizes)
-        if len(self.row_bytes) != 8 * n * width:
-            raise ValueError(f"{len(self.row_bytes) // 8} values for {n} rows of {width} signals")
-        block = np.frombuffer(bytes(self.row_bytes), dtype=np.float64).reshape(n, width)
-        t = np.array(self.row_t, dtype=np.float64)
-        base = np.arange(n, dtype=np.int64) * len(self.row_tids)
-        out, at = [], 0
-        for c, (tid, m) in enumerate(zip(self.row_tids, self.row_sizes)):
-            out.append((tid, base + c, t, block[:, at:at + m]))
-            at += m
+        batch = RowBatch(np.array(self.row_t, dtype=np.float64), bytes(self.row_bytes), self.row_tids,
+                         self.row_sizes)
         self._rows_taken += n
         self.row_t.clear()
         self.row_bytes.clear()
-        return out
+        return [batch] if self.row_batch else batch.split()
