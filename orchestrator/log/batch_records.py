@@ -125,3 +125,16 @@ def _file_order(keys: np.ndarray) -> np.ndarray:
         if np.array_equal(keys[order], np.arange(n)):
             return order
     return np.argsort(keys, kind="stable")
+
+
+def message_indexes(ch: np.ndarray, lt: np.ndarray, off: np.ndarray) -> tuple[memoryview, dict[int, int]]:
+    """``mcap_file.message_indexes_numpy`` done by the compiled record builder (the same bytes)."""
+    lib = logrec_lib.load()
+    ch, lt, off = (np.ascontiguousarray(a, dtype=np.int64) for a in (ch, lt, off))
+    n_channels = int(ch.max()) + 1 if len(ch) else 1
+    count, where = np.empty(n_channels, dtype=np.int64), np.empty(n_channels, dtype=np.int64)
+    out = bytearray(16 * len(ch) + 15 * n_channels)
+    written = lib.dcw_log_message_indexes(len(ch), _ptr(ch), _ptr(lt), _ptr(off), n_channels, _ptr(count),
+                                          _ptr(where), _address(out))
+    used = np.flatnonzero(where >= 0)
+    return memoryview(out)[:written], dict(zip(used.tolist(), where[used].tolist()))

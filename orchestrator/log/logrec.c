@@ -109,6 +109,11 @@ static void shortest(uint64_t bits, uint64_t *f_out, int *e_out)
     *f_out = (cmp < 0 || (cmp == 0 && (s & 1) == 0)) ? s : s1;
 }
 
+static const char PAIRS[] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
 /* The text of x (forms as in the file comment); returns its length (at most NUMBER_MAX - 1). */
 static int number_text(double x, char *p)
 {
@@ -139,10 +144,22 @@ static int number_text(double x, char *p)
         e++;
     }
     char d[20];
-    int n = 0;
-    for (uint64_t r = f; r; r /= 10)
-        d[19 - n++] = (char)('0' + r % 10);
-    const char *digits = d + 20 - n;
+    char *q = d + 20;
+    uint64_t r = f;
+    while (r >= 100) {                          /* two digits a division */
+        uint64_t two = r % 100;
+        r /= 100;
+        q -= 2;
+        memcpy(q, PAIRS + 2 * two, 2);
+    }
+    if (r >= 10) {
+        q -= 2;
+        memcpy(q, PAIRS + 2 * r, 2);
+    } else {
+        *--q = (char)('0' + r);
+    }
+    const char *digits = q;
+    int n = (int)(d + 20 - q);
     int E = e + n - 1;                          /* x = d.ddd 10^E */
     if (E >= 16 || E < -5) {
         *p++ = digits[0];
@@ -290,4 +307,39 @@ int64_t dcw_rows_build(int64_t rows, int64_t width, const double *t, const doubl
         }
     }
     return (int64_t)(p - out);
+}
+
+/* The message index records of one chunk (MCAP opcode 0x07: record length, channel id, then the (log
+ * time, offset) pairs of the channel's messages in file order), one per channel with messages, by
+ * increasing channel id. Messages i < n in file order: channel ch[i] (0 <= ch[i] < n_channels), log time
+ * lt[i], offset off[i] in the chunk. count: n_channels int64 of scratch. where[c]: the record's offset in
+ * out (-1: no messages). out: at least 16 n + 15 n_channels bytes. Returns the bytes written. */
+int64_t dcw_log_message_indexes(int64_t n, const int64_t *ch, const int64_t *lt, const int64_t *off,
+                                int64_t n_channels, int64_t *count, int64_t *where, char *out)
+{
+    memset(count, 0, sizeof(int64_t) * (size_t)n_channels);
+    for (int64_t i = 0; i < n; i++)
+        count[ch[i]]++;
+    int64_t at = 0;
+    for (int64_t c = 0; c < n_channels; c++) {
+        if (count[c] == 0) {
+            where[c] = -1;
+            continue;
+        }
+        char *rec = out + at;
+        rec[0] = 0x07;
+        put_le(rec + 1, (uint64_t)(6 + 16 * count[c]), 8);
+        put_le(rec + 9, (uint64_t)c, 2);
+        put_le(rec + 11, (uint64_t)(16 * count[c]), 4);
+        where[c] = at;
+        at += 15 + 16 * count[c];
+        count[c] = where[c] + 15;              /* from here: where the channel's next pair goes */
+    }
+    for (int64_t i = 0; i < n; i++) {
+        char *pair = out + count[ch[i]];
+        put_le(pair, (uint64_t)lt[i], 8);
+        put_le(pair + 8, (uint64_t)off[i], 8);
+        count[ch[i]] += 16;
+    }
+    return at;
 }

@@ -87,3 +87,5 @@ def _declare(lib) -> None:
     lib.dcw_log_records.restype = i64
     lib.dcw_rows_build.argtypes = [i64, i64, p, p, ctypes.c_int32, p, p, p, p, p, p, p, i64, p, i64, p, p, p]
     lib.dcw_rows_build.restype = i64
+    lib.dcw_log_message_indexes.argtypes = [i64, p, p, p, i64, p, p, p]
+    lib.dcw_log_message_indexes.restype = i64

@@ -83,11 +83,30 @@ class _Chunk:
         return ch[order], lt[order], off[order]
 
 
-class McapFile:
-    """Writes one MCAP file; ``chunk_size`` bytes of uncompressed records close a chunk, so does ``flush``."""
+def message_indexes_numpy(ch: np.ndarray, lt: np.ndarray, off: np.ndarray) -> tuple[bytes, dict[int, int]]:
+    """The message index records of a chunk's messages (channel ids, log times, offsets in file order), one
+    per channel by increasing id, and where each starts (relative to the first)."""
+    indexes, offsets, at = [], {}, 0
+    by_channel = np.argsort(ch, kind="stable")          # each channel's messages in file order
+    pairs = np.empty((len(ch), 2), dtype="<u8")
+    pairs[:, 0], pairs[:, 1] = lt[by_channel], off[by_channel]
+    cids, first = np.unique(ch[by_channel], return_index=True)
+    for cid, a, b in zip(cids.tolist(), first.tolist(), first[1:].tolist() + [len(ch)]):
+        body = pairs[a:b].tobytes()
+        offsets[cid] = at
+        indexes.append(_INDEX_HEAD.pack(_MESSAGE_INDEX_OPCODE, 6 + len(body), cid, len(body)) + body)
+        at += len(indexes[-1])
+    return b"".join(indexes), offsets
 
-    def __init__(self, stream, chunk_size: int = 1 << 20, compression: str = "zstd"):
+
+class McapFile:
+    """Writes one MCAP file; ``chunk_size`` bytes of uncompressed records close a chunk, so does ``flush``.
+    ``message_indexes``: the function that makes a chunk's message index records (default
+    ``message_indexes_numpy``; the compiled one: orchestrator/log/batch_records.py)."""
+
+    def __init__(self, stream, chunk_size: int = 1 << 20, compression: str = "zstd", message_indexes=None):
         self._f = stream
+        self._message_indexes = message_indexes or message_indexes_numpy
         self.chunk_size = chunk_size
         self.compression = "" if compression == "none" else compression
         self._compress = _compressor(compression)
@@ -212,18 +231,8 @@ class McapFile:
         self._f.write(head)
         self._f.write(packed)
         chunk_length = len(head) + len(packed)
-        index_start = start + chunk_length
-        indexes, offsets, at = [], {}, index_start
-        by_channel = np.argsort(ch, kind="stable")          # each channel's messages in file order
-        pairs = np.empty((len(ch), 2), dtype="<u8")
-        pairs[:, 0], pairs[:, 1] = lt[by_channel], off[by_channel]
-        cids, first = np.unique(ch[by_channel], return_index=True)
-        for cid, a, b in zip(cids.tolist(), first.tolist(), first[1:].tolist() + [len(ch)]):
-            body = pairs[a:b].tobytes()
-            offsets[cid] = at
-            indexes.append(_INDEX_HEAD.pack(_MESSAGE_INDEX_OPCODE, 6 + len(body), cid, len(body)) + body)
-            at += len(indexes[-1])
-        index_bytes = b"".join(indexes)
+        index_bytes, relative = self._message_indexes(ch, lt, off)
+        offsets = {cid: start + chunk_length + at for cid, at in relative.items()}
         self._f.write(index_bytes)
         self._chunk_indexes.append(ChunkIndex(
             message_start_time=t0, message_end_time=t1, chunk_start_offset=start, chunk_length=chunk_length,

@@ -67,6 +67,12 @@ from .string_topics import StringTopics
 TOOL_VERSION = "0.1.0"
 
 
+def _compiled_indexes():
+    from .batch_records import message_indexes
+
+    return message_indexes
+
+
 def record_builder(topics):
     """The compiled record builder of a log's signal topics (orchestrator/log/batch_records.py); a missing
     or stale library is a clear error (CosimError) naming the rebuild command."""
@@ -134,7 +140,9 @@ class McapSink:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")
-        self._writer = McapFile(self._file, chunk_size=chunk_size, compression=compression)
+        compiled = not logrec_lib.python_requested()
+        self._writer = McapFile(self._file, chunk_size=chunk_size, compression=compression,
+                                message_indexes=_compiled_indexes() if compiled else None)
         self._writer.start(profile="", library=f"dcw-cosim {TOOL_VERSION}")
         self.flush_interval_s = flush_interval_s
         self._last_flush = time.monotonic()
