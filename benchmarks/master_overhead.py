@@ -7,8 +7,11 @@ factor.
     python benchmarks/master_overhead.py [--scenario scenarios/smoke.yaml] [--steps 150] [--pm-steps 600] [--repeats 3]
                                          [--trivial-steps 20000]
                                          [--set comp.var=value ...] [--reference-seconds 0.5] [--json FILE]
+                                         [--python-records]
 
-Co-simulation runs with logging off and with each MCAP writer (inline, thread — the default —, process).
+Co-simulation runs with logging off and with each MCAP writer (inline, thread — the default —, process;
+with ``--python-records`` also ``thread_python``: the thread writer with the Python reference record builder
+instead of the compiled one).
 Direct loop (Gauss-Seidel, the same order and step): vehicle.set_cp_forces_N -> vehicle.step ->
 wall.set_points -> wall.step, with (a) only the coupling signals, (b) also every output the FMUs compute
 each step (vehicle.outputs(), wall moments and nodal fields). All figures are medians over repeats; the
@@ -114,8 +117,9 @@ class _StepTimer:
         mcap_log.McapLogger._step_rows = lambda logger, ex, t: timed_log(logger, ex, t, timer._orig_rows)
         self._time_fast_loop()
 
-        # the ThreadSink's thread: its CPU time, and of that the zstd chunk compression (which releases the
-        # GIL; the rest of the thread's work is Python holding the GIL, i.e. taken from the master's thread)
+        # the ThreadSink's thread: its CPU time, and of that the zstd chunk compression and the compiled record
+        # builder (both release the GIL; the rest of the thread's work is Python holding the GIL, i.e. taken
+        # from the master's thread)
         from orchestrator.log import mcap_file
 
         self.writer_thread_cpu = self.compress = 0.0
@@ -144,7 +148,33 @@ class _StepTimer:
 
         mcap_log.McapLogger.simulation_finished = finished
         mcap_file._compressor = timed_compressor
+        self._time_record_builder()
         return self
+
+    def _time_record_builder(self):
+        """The compiled record builder's calls release the GIL: counted with the compression (thread CPU)."""
+        from orchestrator.log import logrec_lib
+
+        timer, self._orig_load = self, logrec_lib.load
+
+        class TimedLib:
+            def __init__(self, lib):
+                self._lib = lib
+
+            def __getattr__(self, name):
+                fn = getattr(self._lib, name)
+                if name not in ("dcw_log_records", "dcw_rows_build", "dcw_log_message_indexes"):
+                    return fn
+
+                def call(*args):
+                    t0 = time.thread_time()
+                    try:
+                        return fn(*args)
+                    finally:
+                        timer.compress += time.thread_time() - t0
+                return call
+
+        logrec_lib.load = lambda: TimedLib(timer._orig_load())
 
     def _time_fast_loop(self):
         """The master's fast loop calls the FMUs' library functions directly: time those calls too."""
@@ -186,6 +216,9 @@ class _StepTimer:
         from orchestrator.master import fast_loop
 
         mcap_file._compressor = self._orig_compressor
+        from orchestrator.log import logrec_lib
+
+        logrec_lib.load = self._orig_load
         fast_loop.fmi2DoStep, fast_loop._reader, fast_loop._copier = self._fast
         from orchestrator.master import execution
 
@@ -204,10 +237,15 @@ def cosim_seconds_per_step(scenario_path, overrides, steps, writer, fmu_dir, tim
     if writer == "off":
         s.logging.enabled = False
     else:
-        s.logging.writer = writer
+        s.logging.writer = writer.split("_")[0]
     out = ROOT / "build" / "bench" / f"cosim_{writer}"
-    with _StepTimer() as timer:
-        r = run(s, infos, out_dir=out)
+    if writer.endswith("_python"):           # the Python reference record builder (orchestrator/log/signal_batch.py)
+        os.environ["DCW_COSIM_LOG_RECORDS"] = "python"
+    try:
+        with _StepTimer() as timer:
+            r = run(s, infos, out_dir=out)
+    finally:
+        os.environ.pop("DCW_COSIM_LOG_RECORDS", None)
     if not r.ok:
         raise RuntimeError(r.error)
     # wall time of the stepping only (initialisation excluded); the writer thread's CPU over the whole run
@@ -338,7 +376,7 @@ def measure_pair(label, scenario_path, overrides, steps, repeats, fmu_dir, direc
              "master_fraction": m(lambda r: 1.0 - (r["fmi_s"] + r["log_hook_s"]) / r["per_step_s"]),
              "logging_hook_fraction": m(lambda r: r["log_hook_s"] / r["per_step_s"]),
              "master_plus_logging_fraction": m(lambda r: 1.0 - r["fmi_s"] / r["per_step_s"])}
-        if w == "thread":
+        if w.startswith("thread"):
             d["writer_thread_cpu_fraction"] = m(lambda r: r["writer_thread_cpu_s"] / r["per_step_s"])
             d["writer_thread_gil_fraction"] = m(lambda r: (r["writer_thread_cpu_s"] - r["compress_s"]) / r["per_step_s"])
             d["master_plus_logging_incl_writer_gil_fraction"] = m(
@@ -365,7 +403,12 @@ def main(argv=None):
                     help="steps of the trivial pythonfmu pair against the plain fmpy loop (0: skip)")
     ap.add_argument("--log-decimate", action="append", default=[], metavar="COMP.PATTERN=N",
                     help="log these signals every N steps only, e.g. 'wall.node[*].*=10'")
+    ap.add_argument("--python-records", action="store_true",
+                    help="also the thread writer with the Python reference record builder (thread_python)")
     a = ap.parse_args(argv)
+    global WRITERS
+    if a.python_records:
+        WRITERS = WRITERS + ("thread_python",)
     fmu_dir = ROOT / "build" / "fmus"
     for item in a.log_decimate:
         pat, n = item.rsplit("=", 1)
@@ -374,7 +417,7 @@ def main(argv=None):
            "load_average_1min_at_start": os.getloadavg()[0]}
     if a.trivial_steps:
         from trivial_pair import measure as trivial_pair
-        res["trivial_pair"] = trivial_pair(a.trivial_steps, a.repeats)
+        res["trivial_pair"] = trivial_pair(a.trivial_steps, a.repeats, python_records=a.python_records)
     pw = pointmass_wall_scenario()
     res["pointmass_wall"] = measure_pair("2 point masses + Wall.fmu, h = 0.5 ms, contact from step ~200",
                                          pw, [], a.pm_steps, a.repeats, fmu_dir,

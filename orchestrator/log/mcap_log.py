@@ -722,11 +722,14 @@ class McapLogger(Observer):
     def simulation_finished(self, ex, t, status, error):
         if self._sink is None:
             return
-        self._json("/run_status", t, {"status": status, "error": error, "steps": ex.steps})
-        sink, self._sink = self._sink, None
+        sink = self._sink
         try:
-            sink.finish()
-        except Exception as exc:          # found only at the last hand-over: the run must not say "completed"
+            try:                          # (the hand-over of /run_status may be the first to see a write error)
+                self._json("/run_status", t, {"status": status, "error": error, "steps": ex.steps})
+            finally:
+                self._sink = None
+                sink.finish()
+        except Exception as exc:          # found only at the last hand-overs: the run must not say "completed"
             self.finish_error = str(exc)
             raise
         finally:
