@@ -183,7 +183,8 @@ def test_the_trivial_pairs_rows_are_the_python_paths(tmp_path, monkeypatch):
         r = run(s, infos, out_dir=tmp_path / mode)
         assert r.ok, r.error
         logs[mode] = _messages(r.log_path)
-    assert len(logs["c"]) == 4 * 501 and logs["c"] == logs["python"]
+    signals = [m for m in logs["c"] if m[0].endswith(("/outputs", "/inputs"))]
+    assert len(signals) == 4 * 501 and logs["c"] == logs["python"]
 
 
 def test_missing_library_is_a_clear_error(osc_scenario, tmp_path, monkeypatch):
@@ -206,14 +207,13 @@ def test_stale_library_is_a_clear_error(tmp_path, monkeypatch):
         logrec_lib.load()
 
 
-@pytest.mark.parametrize("writer", ["thread", "inline"])
-def test_a_failing_record_build_fails_the_run(osc_scenario, tmp_path, monkeypatch, writer):
-    """An error while the batches are written (here the record builder raising) is the run's error, also
-    when the writer thread meets it only at the last batches."""
+def test_a_failing_record_build_fails_the_run(osc_scenario, tmp_path, monkeypatch):
+    """An error while the writer thread writes the batches (here the record builder raising) is the run's
+    error, also when the thread meets it only at the last batches (handed over with /run_status)."""
     def failing(self, batch, first_sequence):
         raise MemoryError("no memory for the records")
     monkeypatch.setattr(RecordBuilder, "build", failing)
     s, infos = load_scenario(osc_scenario(step=0.01, stop=0.2))
-    s.logging.writer = writer
+    s.logging.writer = "thread"
     r = run(s, infos, out_dir=tmp_path / "out")
     assert not r.ok and "no memory for the records" in r.error
