@@ -117,9 +117,9 @@ class _StepTimer:
         mcap_log.McapLogger._step_rows = lambda logger, ex, t: timed_log(logger, ex, t, timer._orig_rows)
         self._time_fast_loop()
 
-        # the ThreadSink's thread: its CPU time, and of that the zstd chunk compression and the compiled record
-        # builder (both release the GIL; the rest of the thread's work is Python holding the GIL, i.e. taken
-        # from the master's thread)
+        # the ThreadSink's thread: its CPU time, and of that the zstd chunk compression, the compiled record
+        # builder, the chunks' CRC and the file writes (all release the GIL; the rest of the thread's work is
+        # Python holding the GIL, i.e. taken from the master's thread)
         from orchestrator.log import mcap_file
 
         self.writer_thread_cpu = self.compress = 0.0
@@ -175,6 +175,38 @@ class _StepTimer:
                 return call
 
         logrec_lib.load = lambda: TimedLib(timer._orig_load())
+        self._time_crc_and_writes()
+
+    def _time_crc_and_writes(self):
+        """zlib.crc32 of a chunk and the file's writes release the GIL too (counted as the compression)."""
+        import zlib
+
+        from orchestrator.log import mcap_file, mcap_log
+
+        timer = self
+
+        def timed(fn):
+            def call(*args):
+                t0 = time.thread_time()
+                try:
+                    return fn(*args)
+                finally:
+                    timer.compress += time.thread_time() - t0
+            return call
+
+        class Zlib:
+            crc32 = staticmethod(timed(zlib.crc32))
+
+        class TimedFile:
+            def __init__(self, f):
+                self._f, self.write = f, timed(f.write)
+
+            def __getattr__(self, name):
+                return getattr(self._f, name)
+
+        self._orig_zlib = mcap_file.zlib
+        mcap_file.zlib = Zlib
+        mcap_log.open = lambda *a, **k: TimedFile(open(*a, **k))
 
     def _time_fast_loop(self):
         """The master's fast loop calls the FMUs' library functions directly: time those calls too."""
@@ -219,6 +251,8 @@ class _StepTimer:
         from orchestrator.log import logrec_lib
 
         logrec_lib.load = self._orig_load
+        mcap_file.zlib = self._orig_zlib
+        del mcap_log.open
         fast_loop.fmi2DoStep, fast_loop._reader, fast_loop._copier = self._fast
         from orchestrator.master import execution
 

@@ -135,6 +135,7 @@ class McapSink:
     step, or before any other record (so the file keeps the order the records were given in)."""
 
     BATCH_SECONDS = 0.1           # keeps flush_interval's promise for slow runs (a killed run loses ~0.1 s more)
+    BATCH_VALUES = 1 << 17        # values a batch (SignalBuffer): its Python work is per batch, the rest in C
 
     def __init__(self, path, compression="zstd", chunk_size=1 << 20, flush_interval_s=1.0):
         self.path = Path(path)
@@ -167,7 +168,8 @@ class McapSink:
             message = SignalMessage(names) if names is not None else None
             self._messages.append(message)
             self._batch_topics.append(None if message is None else BatchTopic(self._cids[-1], message.keys))
-        self._pending = SignalBuffer([None if names is None else len(names) for *_, names in topics])
+        self._pending = SignalBuffer([None if names is None else len(names) for *_, names in topics],
+                                     batch_values=self.BATCH_VALUES)
         if not logrec_lib.python_requested():
             self._builder = record_builder(self._batch_topics)
 
