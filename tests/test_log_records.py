@@ -78,9 +78,9 @@ def test_pow10_table_is_the_generated_one():
 def _values(rng, n, m):
     bits = rng.integers(0, 2 ** 63, size=(n, m), dtype=np.int64)
     bits[rng.random((n, m)) < 0.5] *= -1
-    v = bits.view(np.float64).copy()
-    v *= 1.0 if rng.random() < 0.5 else 0.0
-    v += rng.standard_normal((n, m)) * 10.0 ** float(rng.integers(-9, 12))
+    v = bits.view(np.float64).copy()          # any bit pattern, or physics-like values of one scale
+    if rng.random() < 0.5:
+        v = rng.standard_normal((n, m)) * 10.0 ** float(rng.integers(-9, 12))
     if n > 8 and m:
         v[3, 0], v[4, 0], v[5, 0], v[6, 0] = np.inf, -np.inf, np.nan, -0.0
     return v
