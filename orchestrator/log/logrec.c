@@ -225,16 +225,33 @@ static inline int64_t time_ns(double t)
     return (int64_t)nearbyint(x);
 }
 
+/* The last time rendered (the messages of a step share it): its bits, text and log time [ns]. */
+typedef struct {
+    uint64_t bits;
+    int valid, len;
+    int64_t ns;
+    char text[NUMBER_MAX];
+} time_cache;
+
 /* One message record at p: channel id, m values at v with their keys ka[0..m] into keys, time t [s],
  * sequence number seq; its log time [ns] into *ns. Returns the end of the record. */
 static char *write_message(char *p, int channel, int m, const int64_t *ka, const char *keys, double t,
-                           const double *v, uint64_t seq, int64_t *ns)
+                           const double *v, uint64_t seq, int64_t *ns, time_cache *tc)
 {
     char *rec = p;
+    uint64_t tbits;
+    memcpy(&tbits, &t, 8);
+    if (!tc->valid || tc->bits != tbits) {
+        tc->valid = 1;
+        tc->bits = tbits;
+        tc->len = number_text(t, tc->text);
+        tc->ns = time_ns(t);
+    }
     p += 31;
     memcpy(p, "{\"t\":", 5);
     p += 5;
-    p += number_text(t, p);
+    memcpy(p, tc->text, (size_t)tc->len);
+    p += tc->len;
     for (int c = 0; c < m; c++) {
         int64_t len = ka[c + 1] - ka[c];
         memcpy(p, keys + ka[c], (size_t)len);
@@ -243,7 +260,7 @@ static char *write_message(char *p, int channel, int m, const int64_t *ka, const
     }
     *p++ = '}';
     int64_t data = (int64_t)(p - rec) - 31;
-    *ns = time_ns(t);
+    *ns = tc->ns;
     rec[0] = 0x05;
     put_le(rec + 1, (uint64_t)(data + 22), 8);
     put_le(rec + 9, (uint64_t)channel, 2);
@@ -268,13 +285,14 @@ int64_t dcw_log_records(int64_t n, const int32_t *topic, const double *t, const 
                         int64_t *channels_out, int64_t *times_ns_out, int64_t *lengths_out)
 {
     char *p = out, *end = out + cap;
+    time_cache tc = {0};
     for (int64_t i = 0; i < n; i++) {
         int j = topic[i], m = nvals[j];
         const int64_t *ka = key_at + key0[j];
         if (end - p < record_bound(m, ka[m] - ka[0]))
             return -1 - i;
         char *q = write_message(p, channel[j], m, ka, keys, t[i], values + value_at[i],
-                                (uint64_t)(first_sequence + i), times_ns_out + i);
+                                (uint64_t)(first_sequence + i), times_ns_out + i, &tc);
         channels_out[i] = channel[j];
         lengths_out[i] = q - p;
         p = q;
@@ -293,6 +311,7 @@ int64_t dcw_rows_build(int64_t rows, int64_t width, const double *t, const doubl
 {
     char *p = out, *end = out + cap;
     int64_t i = 0;
+    time_cache tc = {0};
     for (int64_t r = 0; r < rows; r++) {
         for (int32_t c = 0; c < n_topics; c++, i++) {
             int j = tids[c], m = nvals[j];
@@ -300,7 +319,7 @@ int64_t dcw_rows_build(int64_t rows, int64_t width, const double *t, const doubl
             if (end - p < record_bound(m, ka[m] - ka[0]))
                 return -1 - i;
             char *q = write_message(p, channel[j], m, ka, keys, t[r], v + r * width + at[c],
-                                    (uint64_t)(first_sequence + i), times_ns_out + i);
+                                    (uint64_t)(first_sequence + i), times_ns_out + i, &tc);
             channels_out[i] = channel[j];
             lengths_out[i] = q - p;
             p = q;
