@@ -37,6 +37,17 @@ from orchestrator import load_scenario, run  # noqa: E402
 from orchestrator.fmi.builtin import BuiltinResolver  # noqa: E402
 
 
+def _timed(fn, clock, add):
+    """``fn``, passing the time ``clock`` says each call took to ``add``."""
+    def call(*args):
+        t0 = clock()
+        try:
+            return fn(*args)
+        finally:
+            add(clock() - t0)
+    return call
+
+
 class _StepTimer:
     """Accumulates, within one run, the time inside FMI calls (fmi2DoStep, fmi2Get/Set*, state: the FMUs' own
     work incl. pythonfmu's marshalling) and inside the MCAP logger's step hook (formatting, compression,
@@ -151,11 +162,23 @@ class _StepTimer:
         self._time_record_builder()
         return self
 
+    def _add_total(self, seconds: float) -> None:
+        self.total += seconds
+
+    def _add_gil_free(self, seconds: float) -> None:
+        self.compress += seconds
+
     def _time_record_builder(self):
-        """The compiled record builder's calls release the GIL: counted with the compression (thread CPU)."""
-        from orchestrator.log import logrec_lib
+        """The compiled record builder's calls, zlib.crc32 of a chunk and the file's writes release the GIL:
+        counted with the compression (thread CPU)."""
+        import zlib
+
+        from orchestrator.log import logrec_lib, mcap_file, mcap_log
 
         timer, self._orig_load = self, logrec_lib.load
+
+        def gil_free(fn):
+            return _timed(fn, time.thread_time, timer._add_gil_free)
 
         class TimedLib:
             def __init__(self, lib):
@@ -163,47 +186,20 @@ class _StepTimer:
 
             def __getattr__(self, name):
                 fn = getattr(self._lib, name)
-                if name not in ("dcw_log_records", "dcw_rows_build", "dcw_log_message_indexes"):
-                    return fn
-
-                def call(*args):
-                    t0 = time.thread_time()
-                    try:
-                        return fn(*args)
-                    finally:
-                        timer.compress += time.thread_time() - t0
-                return call
-
-        logrec_lib.load = lambda: TimedLib(timer._orig_load())
-        self._time_crc_and_writes()
-
-    def _time_crc_and_writes(self):
-        """zlib.crc32 of a chunk and the file's writes release the GIL too (counted as the compression)."""
-        import zlib
-
-        from orchestrator.log import mcap_file, mcap_log
-
-        timer = self
-
-        def timed(fn):
-            def call(*args):
-                t0 = time.thread_time()
-                try:
-                    return fn(*args)
-                finally:
-                    timer.compress += time.thread_time() - t0
-            return call
+                return gil_free(fn) if name in ("dcw_log_records", "dcw_rows_build", "dcw_log_message_indexes") \
+                    else fn
 
         class Zlib:
-            crc32 = staticmethod(timed(zlib.crc32))
+            crc32 = staticmethod(gil_free(zlib.crc32))
 
         class TimedFile:
             def __init__(self, f):
-                self._f, self.write = f, timed(f.write)
+                self._f, self.write = f, gil_free(f.write)
 
             def __getattr__(self, name):
                 return getattr(self._f, name)
 
+        logrec_lib.load = lambda: TimedLib(timer._orig_load())
         self._orig_zlib = mcap_file.zlib
         mcap_file.zlib = Zlib
         mcap_log.open = lambda *a, **k: TimedFile(open(*a, **k))
@@ -216,13 +212,7 @@ class _StepTimer:
         self._fast = (fast_loop.fmi2DoStep, fast_loop._reader, fast_loop._copier)
 
         def timed_fn(fn):
-            def call(*args):
-                t0 = time.perf_counter()
-                try:
-                    return fn(*args)
-                finally:
-                    timer.total += time.perf_counter() - t0
-            return call
+            return _timed(fn, time.perf_counter, timer._add_total)
 
         def with_timed(make, i):
             def made(*args):
