@@ -31,10 +31,12 @@ Chunks are zstd (or lz4) compressed; the writer closes the current chunk and flu
 can be read (``orchestrator.log.reader`` tolerates the missing end; so does ``mcap``'s StreamReader up to the cut).
 Signal messages are not rendered one by one: each step's values are copied into a ``SignalBuffer``
 (float64 rows; with every topic small and logged every step, one ``row_recorder`` call a step), and a batch
-of at most ``BATCH_SECONDS`` of wall time (or a full buffer) is turned into message records at once
-(``build_records``, orchestrator/log/signal_batch.py: the same JSON bytes as ``SignalMessage.render``) and
-written with their message indexes by ``McapFile`` (orchestrator/log/mcap_file.py); any other record writes
-the batch first, so the file keeps the order the records were given in.
+of at most ``BATCH_SECONDS`` of wall time (or a full buffer) is turned into message records at once by the
+compiled record builder (orchestrator/log/batch_records.py, logrec.c: no GIL held; a missing or stale library
+is a clear error) — the same JSON bytes as ``SignalMessage.render`` and as the Python reference path
+(``build_records``, orchestrator/log/signal_batch.py; env ``DCW_COSIM_LOG_RECORDS=python``) — and written
+with their message indexes by ``McapFile`` (orchestrator/log/mcap_file.py); any other record writes the batch
+first, so the file keeps the order the records were given in.
 By default (``logging.writer: thread``) the master's thread only fills the buffer, and a background thread
 builds the batches' records, compresses the chunks (zstd releases the GIL) and writes the file
 (``ThreadSink``); ``inline`` does all of it in the master's thread (``McapSink``); with ``process`` a child
@@ -458,8 +460,8 @@ def _pipe(ctx):
 class McapLogger(Observer):
     """Observer writing the run to an MCAP file (see the module docstring for the layout).
 
-    ``writer="thread"`` (default) renders the JSON in the caller's thread and writes it from a background
-    thread (``ThreadSink``); ``"inline"`` does everything in the caller's thread (``McapSink``); ``"process"``
+    ``writer="thread"`` (default) buffers the values in the caller's thread and builds the records and writes
+    them from a background thread (``ThreadSink``); ``"inline"`` does everything in the caller's thread (``McapSink``); ``"process"``
     renders and writes in a child process (``ProcessSink``).
     """
 
