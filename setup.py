@@ -48,8 +48,8 @@ class BuildCtypesLibrary(build_ext):
         try:
             super().run()
         except Exception as exc:      # distutils' CompileError / LinkError / missing compiler
-            raise SystemExit(f"dcw-cosim: the compiled kernels or log record builder could not be built ({exc}); a C compiler (cc/gcc) "
-                             "is needed to install dcw-cosim") from None
+            raise SystemExit(f"dcw-cosim: the compiled kernels or log record builder could not be built ({exc}); "
+                             "a C compiler (cc/gcc) is needed to install dcw-cosim") from None
 
 
 kernels = Extension(

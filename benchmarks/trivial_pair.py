@@ -194,7 +194,8 @@ def measure(steps: int = 20000, repeats: int = 5, work: Path | None = None, proc
         times["no_log"].append(cosim_per_step(scenario, steps, False, work / "no_log"))
         times["logged"].append(cosim_per_step(scenario, steps, True, work / "logged"))
         if python_records:
-            times["logged_python"].append(cosim_per_step(scenario, steps, True, work / "logged_py", python_records=True))
+            times["logged_python"].append(cosim_per_step(scenario, steps, True, work / "logged_py",
+                                                         python_records=True))
         if process:
             times["logged_process"].append(cosim_per_step(scenario, steps, True, work / "logged_p", "process"))
         if cli:

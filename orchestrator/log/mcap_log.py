@@ -461,8 +461,8 @@ class McapLogger(Observer):
     """Observer writing the run to an MCAP file (see the module docstring for the layout).
 
     ``writer="thread"`` (default) buffers the values in the caller's thread and builds the records and writes
-    them from a background thread (``ThreadSink``); ``"inline"`` does everything in the caller's thread (``McapSink``); ``"process"``
-    renders and writes in a child process (``ProcessSink``).
+    them from a background thread (``ThreadSink``); ``"inline"`` does everything in the caller's thread
+    (``McapSink``); ``"process"`` renders and writes in a child process (``ProcessSink``).
     """
 
     def __init__(self, path: str | Path, decimation: int = 1, compression: str = "zstd",
