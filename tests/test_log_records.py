@@ -23,8 +23,8 @@ from orchestrator.log.signal_json import SignalMessage
 NAMES = [["x", "v"], ["F"], [], ['c[1].y"q', "b"], [f"node[{k}].w" for k in range(40)]]
 
 
-def _c_tokens(values: np.ndarray) -> list[bytes]:
-    lib = logrec_lib.load()
+def _c_tokens(values: np.ndarray, lib=None) -> list[bytes]:
+    lib = lib or logrec_lib.load()
     a = np.ascontiguousarray(values, dtype=np.float64)
     out = ctypes.create_string_buffer(25 * len(a) + 1)
     lengths = np.empty(len(a), dtype=np.int64)
@@ -217,3 +217,16 @@ def test_a_failing_record_build_fails_the_run(osc_scenario, tmp_path, monkeypatc
     s.logging.writer = "thread"
     r = run(s, infos, out_dir=tmp_path / "out")
     assert not r.ok and "no memory for the records" in r.error
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
+def test_number_texts_without_128_bit_integers(tmp_path):
+    """The portable 64x64 -> 128-bit product (compilers without __int128) gives the same texts."""
+    lib_path = tmp_path / logrec_lib.library_filename()
+    src = [str(logrec_lib.HERE / s) for s in logrec_lib.SOURCES if s.endswith(".c")]
+    subprocess.run(["cc", "-shared", "-fPIC", "-O2", "-DDCW_NO_INT128", *src, "-o", str(lib_path), "-lm"], check=True)
+    lib = ctypes.CDLL(str(lib_path))
+    logrec_lib._declare(lib)
+    for name in ("random bits", "subnormals", "powers of two", "short decimals"):
+        values = _number_sets()[name]
+        assert _c_tokens(values, lib) == number_tokens(values), name

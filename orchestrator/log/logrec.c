@@ -25,7 +25,7 @@
 
 static inline uint64_t mul_high(uint64_t a, uint64_t b)
 {
-#ifdef __SIZEOF_INT128__
+#if defined(__SIZEOF_INT128__) && !defined(DCW_NO_INT128)    /* DCW_NO_INT128: the portable path */
     return (uint64_t)(((unsigned __int128)a * b) >> 64);
 #else
     uint64_t a0 = a & 0xffffffffu, a1 = a >> 32, b0 = b & 0xffffffffu, b1 = b >> 32;
