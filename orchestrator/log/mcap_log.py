@@ -31,10 +31,12 @@ Chunks are zstd (or lz4) compressed; the writer closes the current chunk and flu
 can be read (``orchestrator.log.reader`` tolerates the missing end; so does ``mcap``'s StreamReader up to the cut).
 Signal messages are not rendered one by one: each step's values are copied into a ``SignalBuffer``
 (float64 rows; with every topic small and logged every step, one ``row_recorder`` call a step), and a batch
-of at most ``BATCH_SECONDS`` of wall time (or a full buffer) is turned into message records at once
-(``build_records``, orchestrator/log/signal_batch.py: the same JSON bytes as ``SignalMessage.render``) and
-written with their message indexes by ``McapFile`` (orchestrator/log/mcap_file.py); any other record writes
-the batch first, so the file keeps the order the records were given in.
+of at most ``BATCH_SECONDS`` of wall time (or a full buffer) is turned into message records at once by the
+compiled record builder (orchestrator/log/batch_records.py, logrec.c: no GIL held; a missing or stale library
+is a clear error) — the same JSON bytes as ``SignalMessage.render`` and as the Python reference path
+(``build_records``, orchestrator/log/signal_batch.py; env ``DCW_COSIM_LOG_RECORDS=python``) — and written
+with their message indexes by ``McapFile`` (orchestrator/log/mcap_file.py); any other record writes the batch
+first, so the file keeps the order the records were given in.
 By default (``logging.writer: thread``) the master's thread only fills the buffer, and a background thread
 builds the batches' records, compresses the chunks (zstd releases the GIL) and writes the file
 (``ThreadSink``); ``inline`` does all of it in the master's thread (``McapSink``); with ``process`` a child
@@ -57,6 +59,7 @@ import numpy as np
 
 from ..errors import CosimError
 from ..master.observers import Observer
+from . import logrec_lib
 from .mcap_file import McapFile
 from .signal_batch import BatchTopic, build_records
 from .signal_buffer import SignalBuffer
@@ -64,6 +67,23 @@ from .signal_json import SignalMessage, record_json
 from .string_topics import StringTopics
 
 TOOL_VERSION = "0.1.0"
+
+
+def _compiled_indexes():
+    from .batch_records import message_indexes
+
+    return message_indexes
+
+
+def record_builder(topics):
+    """The compiled record builder of a log's signal topics (orchestrator/log/batch_records.py); a missing
+    or stale library is a clear error (CosimError) naming the rebuild command."""
+    from .batch_records import RecordBuilder
+
+    try:
+        return RecordBuilder(topics)
+    except logrec_lib.LogRecordsLibraryError as exc:
+        raise CosimError(str(exc)) from None
 
 
 def _ns(t: float) -> int:
@@ -117,12 +137,15 @@ class McapSink:
     step, or before any other record (so the file keeps the order the records were given in)."""
 
     BATCH_SECONDS = 0.1           # keeps flush_interval's promise for slow runs (a killed run loses ~0.1 s more)
+    BATCH_VALUES = 1 << 17        # values a batch (SignalBuffer): its Python work is per batch, the rest in C
 
     def __init__(self, path, compression="zstd", chunk_size=1 << 20, flush_interval_s=1.0):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")
-        self._writer = McapFile(self._file, chunk_size=chunk_size, compression=compression)
+        compiled = not logrec_lib.python_requested()
+        self._writer = McapFile(self._file, chunk_size=chunk_size, compression=compression,
+                                message_indexes=_compiled_indexes() if compiled else None)
         self._writer.start(profile="", library=f"dcw-cosim {TOOL_VERSION}")
         self.flush_interval_s = flush_interval_s
         self._last_flush = time.monotonic()
@@ -131,6 +154,7 @@ class McapSink:
         self._batch_topics: list[BatchTopic | None] = []
         self._pending = SignalBuffer([])
         self._pending_since = time.monotonic()
+        self._builder = None              # the compiled record builder (None: the Python reference path)
 
     def header(self, metadata: dict, attachments: list, topics: list) -> None:
         """metadata {name: {k: v}}, attachments [(name, media_type, t, data)], topics [(topic, schema_name,
@@ -146,7 +170,10 @@ class McapSink:
             message = SignalMessage(names) if names is not None else None
             self._messages.append(message)
             self._batch_topics.append(None if message is None else BatchTopic(self._cids[-1], message.keys))
-        self._pending = SignalBuffer([None if names is None else len(names) for *_, names in topics])
+        self._pending = SignalBuffer([None if names is None else len(names) for *_, names in topics],
+                                     batch_values=self.BATCH_VALUES)
+        if not logrec_lib.python_requested():
+            self._builder = record_builder(self._batch_topics)
 
     def _write(self, tid: int, t: float, data: bytes) -> None:
         ns = _ns(t)
@@ -156,8 +183,11 @@ class McapSink:
     def _write_batch(self, batch: list) -> None:
         """The records of a ``SignalBuffer.take()``."""
         w = self._writer
-        blob, channels, times_ns, lengths = build_records([self._batch_topics[b[0]] for b in batch],
-                                                          [b[1:] for b in batch], w.sequence)
+        if self._builder is not None:
+            blob, channels, times_ns, lengths = self._builder.build(batch, w.sequence)
+        else:
+            blob, channels, times_ns, lengths = build_records([self._batch_topics[b[0]] for b in batch],
+                                                              [b[1:] for b in batch], w.sequence)
         w.sequence += len(lengths)
         w.add_records(blob, channels, times_ns, lengths)
         self._maybe_flush()
@@ -187,6 +217,7 @@ class McapSink:
         """Row topics (``SignalBuffer.set_rows``) and the function ``record(_, t)`` that records one message
         on each (and writes the batch when it is full or old)."""
         self._pending.set_rows(tids, sources)
+        self._pending.row_batch = self._builder is not None
         return self._pending.row_recorder(self.BATCH_SECONDS, self.write_pending)
 
     @property
@@ -372,6 +403,8 @@ class ProcessSink:
     def __init__(self, path, compression="zstd", chunk_size=1 << 20, flush_interval_s=1.0):
         import multiprocessing as mp
 
+        if not logrec_lib.python_requested():
+            record_builder([])            # a missing record builder is reported here, not by the child
         ctx = mp.get_context("spawn")
         self._conn, child = _pipe(ctx)
         self._proc = ctx.Process(target=_writer_process, args=(child, (str(path), compression, chunk_size,
@@ -427,9 +460,9 @@ def _pipe(ctx):
 class McapLogger(Observer):
     """Observer writing the run to an MCAP file (see the module docstring for the layout).
 
-    ``writer="thread"`` (default) renders the JSON in the caller's thread and writes it from a background
-    thread (``ThreadSink``); ``"inline"`` does everything in the caller's thread (``McapSink``); ``"process"``
-    renders and writes in a child process (``ProcessSink``).
+    ``writer="thread"`` (default) buffers the values in the caller's thread and builds the records and writes
+    them from a background thread (``ThreadSink``); ``"inline"`` does everything in the caller's thread
+    (``McapSink``); ``"process"`` renders and writes in a child process (``ProcessSink``).
     """
 
     def __init__(self, path: str | Path, decimation: int = 1, compression: str = "zstd",
@@ -693,11 +726,14 @@ class McapLogger(Observer):
     def simulation_finished(self, ex, t, status, error):
         if self._sink is None:
             return
-        self._json("/run_status", t, {"status": status, "error": error, "steps": ex.steps})
-        sink, self._sink = self._sink, None
+        sink = self._sink
         try:
-            sink.finish()
-        except Exception as exc:          # found only at the last hand-over: the run must not say "completed"
+            try:                          # (the hand-over of /run_status may be the first to see a write error)
+                self._json("/run_status", t, {"status": status, "error": error, "steps": ex.steps})
+            finally:
+                self._sink = None
+                sink.finish()
+        except Exception as exc:          # found only at the last hand-overs: the run must not say "completed"
             self.finish_error = str(exc)
             raise
         finally:
