@@ -367,3 +367,27 @@ def test_a_wall_fmu_loaded_in_this_process_does_not_change_the_code_shipped(buil
     assert str(tmp_path / "x") in got["wall"] and str(tmp_path / "x") in got["found"], got   # the trap is real
     assert Path(got["own"]) == Path(__file__).resolve().parent.parent / "wall_component", got
     assert got["same_hash"] and got["same_zip"], got
+
+
+def test_the_shipped_code_carries_the_compiled_record_builder(tmp_path):
+    """The master on a worker imports the shipped `orchestrator`, whose log needs the compiled record builder
+    (orchestrator/log/logrec.c, built at install): the code zip carries the client's library and no other
+    compiled file, and the unpacked copy loads it in a fresh interpreter and checks it against its sources."""
+    import io
+    import subprocess
+    import sys
+    import zipfile
+
+    from orchestrator.log import logrec_lib
+    from orchestrator.sweep import launch
+
+    names = zipfile.ZipFile(io.BytesIO(launch.code_zip())).namelist()
+    compiled = [n for n in names if n.endswith((".so", ".dylib", ".dll", ".pyc", ".fmu"))]
+    assert compiled == [f"orchestrator/log/{logrec_lib.library_filename()}"], compiled
+    folder = tmp_path / "unpacked"
+    zipfile.ZipFile(io.BytesIO(launch.code_zip())).extractall(folder)
+    script = ("import orchestrator.log.logrec_lib as m; m.load(); print(m.__file__)")
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
+                          cwd=tmp_path, env={"PYTHONPATH": str(folder), "PATH": "/usr/bin:/bin"})
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert Path(proc.stdout.strip()).parent == folder / "orchestrator" / "log"

@@ -67,13 +67,27 @@ def cached_fmu(sha: str, file_name: str, data: bytes) -> Path:
     return path
 
 
+# compiled libraries the client ships with its code (built at install; the FMUs carry their own): the MCAP
+# record builder, loaded by the master on the worker (a worker of another platform cannot load it: a clear error)
+SHIPPED_LIBRARIES = ("orchestrator/log/_dcw_logrec.so", "orchestrator/log/_dcw_logrec.dylib",
+                     "orchestrator/log/_dcw_logrec.dll")
+
+
+def _shipped(name: str, root: Path, p: Path) -> bool:
+    if not p.is_file() or "__pycache__" in p.parts:
+        return False
+    return (p.suffix not in (".pyc", ".so", ".dylib", ".dll", ".fmu")
+            or f"{name}/{p.relative_to(root).as_posix()}" in SHIPPED_LIBRARIES)
+
+
 def code_zip(names=CODE_PACKAGES) -> bytes:
-    """The client's packages (every file but caches) as a zip, in a fixed order with fixed dates."""
+    """The client's packages (every file but caches and compiled files, except SHIPPED_LIBRARIES) as a zip,
+    in a fixed order with fixed dates."""
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
         for name, root in sorted(own_package_folders(names).items()):
             for p in sorted(root.rglob("*")):
-                if p.is_file() and "__pycache__" not in p.parts and p.suffix not in (".pyc", ".so", ".fmu"):
+                if _shipped(name, root, p):
                     info = zipfile.ZipInfo(f"{name}/{p.relative_to(root).as_posix()}", (1980, 1, 1, 0, 0, 0))
                     zf.writestr(info, p.read_bytes(), zipfile.ZIP_DEFLATED)
     return buf.getvalue()
