@@ -20,24 +20,39 @@ Two ways, depending on what the log holds:
 """
 from __future__ import annotations
 
+import importlib.machinery
 import importlib.util
 import sys
+from pathlib import Path
 
 import numpy as np
+
+
+def _wall_package_folder():
+    """The ``wall_component`` installed beside this ``orchestrator``, else the first on ``sys.path``: never the
+    copy a pythonfmu Wall.fmu loaded in this process imported from its extracted resources folder (which
+    ``importlib.util.find_spec`` returns from ``sys.modules``, and which goes when the FMU is freed)."""
+    beside = Path(__file__).resolve().parents[2] / "wall_component"
+    if (beside / "element.py").is_file():
+        return beside
+    spec = importlib.machinery.PathFinder.find_spec("wall_component")
+    if spec is None or not spec.submodule_search_locations:
+        raise ImportError("the wall library (wall_component) is not installed beside the orchestrator")
+    return Path(list(spec.submodule_search_locations)[0])
 
 
 def _load_wall_element():
     """``wall_component/element.py`` as the module ``_dcw_study_wall_element`` (the package is located, not run)."""
     name = "_dcw_study_wall_element"
     if name not in sys.modules:
-        package = importlib.util.find_spec("wall_component")
-        if package is None or not package.submodule_search_locations:
-            raise ImportError("the wall library (wall_component) is not installed beside the orchestrator")
-        path = f"{list(package.submodule_search_locations)[0]}/element.py"
-        spec = importlib.util.spec_from_file_location(name, path)
+        spec = importlib.util.spec_from_file_location(name, _wall_package_folder() / "element.py")
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module
-        spec.loader.exec_module(module)
+        try:
+            spec.loader.exec_module(module)
+        except BaseException:
+            del sys.modules[name]
+            raise
     return sys.modules[name]
 
 
