@@ -48,7 +48,7 @@ def test_setup_without_a_compiler_fails_clearly(tmp_path):
                            "--build-temp", str(tmp_path / "tmp")], cwd=ROOT, env=env, capture_output=True,
                           text=True)
     assert proc.returncode != 0
-    assert "compiled kernels could not be built" in proc.stderr and "C compiler" in proc.stderr
+    assert "compiled kernels or log record builder could not be built" in proc.stderr and "C compiler" in proc.stderr
     assert not list(tmp_path.rglob(cbuild.library_filename()))
 
 
