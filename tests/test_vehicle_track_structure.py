@@ -134,12 +134,23 @@ def tangent_run():
     return m, np.array(rows), np.array(wx), outs
 
 
+def _strikes_with_force(m, wheels=range(4)):
+    """Per front wheel: the distinct sleepers struck with a force (first touch of each, in time order); a
+    grazing touch whose normal force stays 0 (receding at first touch, Flores law clipped at 0) strikes nothing."""
+    ts = m.contact.ts
+    first = {w: {} for w in wheels}
+    for r in ts.impacts + list(ts._open.values()):
+        if r.wheel in first and r.peak_normal_N > 0.0:
+            seen = first[r.wheel].get(r.sleeper, np.inf)
+            first[r.wheel][r.sleeper] = min(seen, r.t_start_s)
+    return {w: sorted(d.items(), key=lambda kv: kv[1]) for w, d in first.items()}
+
+
 def test_sleeper_strikes_lock_to_the_sleeper_grid_at_v_over_p(tangent_run):
-    from derailed_tangent import strikes
     m, rows, wx, _outs = tangent_run
     p = m.contact.option.params
     t = rows[:, 0]
-    for wheel, seq in strikes(m).items():
+    for wheel, seq in _strikes_with_force(m).items():
         assert len(seq) >= 10, f"wheel {wheel + 1}: {len(seq)} sleepers struck"
         ks = np.array([k for k, _ in seq])
         ts = np.array([tt for _, tt in seq])
@@ -204,11 +215,8 @@ def test_vehicle_fmu_runs_on_the_track_structure(builtin_fmus):
     assert r["track.sleeper_impacts"][-1] >= 4
 
 
-def test_a_rail_that_comes_back_inside_a_wheelset_is_run_under():
-    """R1 (TrackCoupling._run_under): wheelsets 1 and 2 come from a released span of the left rail onto
-    an intact one. Wheelset 1 is 0.15 m below its nominal height (its wheels over the heads, treads 0.15 m
-    into them: it dropped while the rail was absent), so that rail cannot stand there: its span fails
-    (mode 4) and stays released. Wheelset 2 is at its nominal height: the rail comes back and guides."""
+def _sunk_front_wheelset():
+    """The tangent model at equilibrium with wheelset 1 0.15 m below its nominal height (kinematics only)."""
     m = tangent_model()
     m.initialize("equilibrium")
     c = m.contact
@@ -216,6 +224,15 @@ def test_a_rail_that_comes_back_inside_a_wheelset_is_run_under():
     kin.z_m[0] -= 0.15
     x = np.repeat(np.asarray(s, dtype=float), 2)
     idx = np.tile([0, 1], 4)
+    return c, kin, s, x, idx
+
+
+def test_a_rail_that_comes_back_inside_a_wheelset_is_run_under():
+    """R1 (TrackCoupling._run_under): wheelsets 1 and 2 come from a released span of the left rail onto
+    an intact one. Wheelset 1 is 0.15 m below its nominal height (its wheels over the heads, treads 0.15 m
+    into them: it dropped while the rail was absent), so that rail cannot stand there: its span fails
+    (mode 4) and stays released. Wheelset 2 is at its nominal height: the rail comes back and guides."""
+    c, kin, s, x, idx = _sunk_front_wheelset()
     prev = np.ones((4, 2), dtype=bool)
     prev[:2, 0] = False                                  # the left rail did not guide under wheelsets 1, 2
     c._set_rail_pose(np.zeros(8), np.zeros(8), np.zeros(8), prev.ravel())
@@ -230,3 +247,19 @@ def test_a_rail_that_comes_back_inside_a_wheelset_is_run_under():
     # with the rail kept absent the sunk wheelset's left wheel has no unresisted overlap
     c._set_rail_pose(*pose)
     assert c._rail_contact(kin).overlap_m[0, 0] == 0.0
+
+
+def test_a_released_rail_on_its_seats_inside_a_sunk_wheelset_is_run_under():
+    """R1 for a rail that stands only on its seats: wheelset 1's span of the left rail is released (lateral
+    failure) but upright and seated, so present; wheelset 1 is 0.15 m low (its left wheel over the head, the
+    tread 0.15 m into it), which that rail cannot resist: the span is marked run under (mode 4) and the rail
+    is absent there; nothing else changes."""
+    c, kin, s, x, idx = _sunk_front_wheelset()
+    left = c.ts.rails[0]
+    e = int((s[0] - left.x_m[0]) // left.L_m)
+    left.failed[[e, e + 1]], left.failure_mode[[e, e + 1]] = True, 1
+    assert c.ts.rail_pose(x, idx)[3].all() and not left.guides_at([s[0]])[0]   # released, present
+    c._set_rail_pose(np.zeros(8), np.zeros(8), np.zeros(8), np.ones(8, dtype=bool))
+    guides = c._run_under(kin, c.ts.rail_pose(x, idx), x, idx)[3].reshape(4, 2)
+    assert not guides[0, 0] and guides[:, 1].all() and guides[1:].all()
+    assert (left.failure_mode[[e, e + 1]] == 4).all() and left.failed.sum() == 2

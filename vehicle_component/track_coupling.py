@@ -6,7 +6,8 @@ With the switch on, `TrackCoupling` stands in for the wheel–rail contact objec
 
 - at every RK4 stage (`evaluate`) it calls the wheel–rail contact with each rail where it is (the rail pose
   of the last rail solve: both heads' lateral and the pair's mean vertical displacement under the wheelset;
-  a rail that no longer guides there is removed from the rail-side and part contacts), then adds to each
+  a rail that is absent there, rolled over, slid or thrown off its seats or run under, is removed from the
+  running, rail-side and part contacts), then adds to each
   wheelset the forces of its two wheels on sleepers and ballast from `TrackStructure.evaluate` (C1);
 - once per internal step (`accept`) it commits the sleeper-impact memory at the accepted state and feeds
   the wheel–rail forces, through a first-order lag of `track.rail_lag_time`, to the rails, which it solves
@@ -221,10 +222,10 @@ class TrackCoupling:
     def _set_rail_pose(self, lat, ver, roll, guides):
         """Rail heads under the wheelsets (4,2 each: left, right) and the contacts that see them there."""
         self.rail_guides = np.asarray(guides, dtype=bool).reshape(-1, 2)
-        # a rail that does not guide (failed fastening in the span, rolled beyond the roll limit) has no
-        # meaningful quasi-static pose (only the solver's regularising springs hold it): it is absent for the
-        # wheel-rail contact (no running, rail-side or part contact with it; WheelRailContact "Rail absent")
-        # and the pair's shift is that of the rail that still guides
+        # a rail that is absent (RailBeam.present_at: rolled over, slid or thrown off its seats, run under)
+        # has no bounded quasi-static pose (only the solver's regularising springs hold it): it is absent for
+        # the wheel-rail contact (no running, rail-side or part contact with it; WheelRailContact "Rail
+        # absent") and the pair's shift is that of the rail that is present
         sh = np.stack([lat, ver], axis=-1).reshape(-1, 2, 2)
         sh = np.where(self.rail_guides[:, :, None], sh, sh[:, ::-1, :] * self.rail_guides[:, ::-1, None])
         self.rail_shift_m = np.where(self.rail_guides[:, :, None] | self.rail_guides[:, ::-1, None], sh, 0.0)
@@ -295,23 +296,27 @@ class TrackCoupling:
         self.ts.update_rails(x_m, self.load_rail, self.lagged_load_N[:, 0], self.lagged_load_N[:, 1])
         x = np.repeat(np.asarray(s_ws, dtype=float), 2)
         idx = np.tile([0, 1], x.size // 2)
+        self.ts.commit_presence(x, idx)              # rolled over or off its seats: gone there for good
         pose = self._run_under(kin, self.ts.rail_pose(x, idx), x, idx)
         if self.ts.fastenings_failed != before:
             self.new_failures += self.ts.failed_fastenings()[before:]
         self._set_rail_pose(*pose)
 
     def _run_under(self, kin, pose, x, idx):
-        """The rail pose after R1 (run under): a rail that comes back under a wheelset (it did not guide there
-        at the last update and does now: the wheelset has run from a released span onto an intact one) and
-        would overlap one of its wheels or axle parts beyond what the contact laws resist (Eq. O1 of the
-        contact, or a part overlap), more than without it, cannot stand there: the wheelset has run under it.
-        The fastenings of that span fail (mode 4) and the rail there stays released."""
-        back = pose[3].reshape(-1, 2) & ~self.rail_guides
+        """The rail pose after R1 (run under): a rail that comes back under a wheelset (it was absent there
+        at the last update and is present now: the wheelset has run from an absent stretch onto a present
+        one) or that stands there only on its seats (released fastenings), and would overlap one of its wheels
+        or axle parts beyond what the contact laws resist (Eq. O1 of the contact, or a part overlap), more
+        than without it, cannot stand there: the wheelset has run under it (or pushed it aside). The
+        fastenings of that span are marked run under (mode 4) and the rail there stays absent."""
+        present = pose[3].reshape(-1, 2)
+        held = np.column_stack([r.guides_at(x.reshape(-1, 2)[:, k]) for k, r in enumerate(self.ts.rails)])
+        back = present & (~self.rail_guides | ~held)      # back, or released and held only by its seats
         if not back.any():
             return pose
-        saved, prev = self.inner._acc.copy(), self.rail_guides.copy()
+        saved = self.inner._acc.copy()
         try:                                   # two evaluations that are not stages of the step
-            self._set_rail_pose(*pose[:3], (pose[3].reshape(-1, 2) & prev).ravel())
+            self._set_rail_pose(*pose[:3], (present & ~back).ravel())
             without = self._rail_contact(kin)
             self._set_rail_pose(*pose)
             with_back = self._rail_contact(kin)
@@ -348,7 +353,8 @@ class TrackCoupling:
         self._stage = None
 
 
-_RAIL_STATE = ("failed", "failure_mode", "lifted", "yield_sign", "_loads_packed", "converged", "loads")
+_RAIL_STATE = ("failed", "failure_mode", "gone", "lifted", "yield_sign", "slip_sign", "_loads_packed", "converged",
+               "loads")
 
 
 def _structure_state(ts):
@@ -404,7 +410,8 @@ def _shifted_contact(coupling, kin, shift, patched):
     the mean lateral and vertical displacement of its two rail heads (one call for all wheelsets); a wheelset
     low enough for the rail-side or part contacts (which see each rail's own lateral position, a
     non-guiding rail absent) is evaluated again alone against its patched rails and replaces its share; a
-    non-guiding rail is absent for the running contact of every wheelset."""
+    non-guiding rail is absent for the running contact of every wheelset. The contact's step diagnostics
+    (out-of-domain count, largest unresisted overlap) are those of the evaluations whose results are kept."""
     from .contact.model import ContactResult
     inner = coupling.inner
     n = shift.shape[0]
@@ -412,10 +419,17 @@ def _shifted_contact(coupling, kin, shift, patched):
     cols = [c if c.size == n else np.full(n, c[0]) for c in cols]
     cols[0] = cols[0] - 0.5 * (shift[:, 0, 0] + shift[:, 1, 0])     # the pair's mean lateral shift
     cols[1] = cols[1] - 0.5 * (shift[:, 0, 1] + shift[:, 1, 1])     # and vertical shift
+    acc = inner._acc[:2].copy()
     res = inner.evaluate(type(kin)(*cols), coupling.rail_guides)
     low = coupling.near_rail_sides(cols[1], cols[2])
     if not low.any():
         return res
+    # the diagnostics (out-of-domain count, unresisted overlap) of the call above count only the wheelsets
+    # it answers for; a low wheelset's are those of its own evaluation below, whose result replaces its share
+    keep = ~low
+    inner._acc[0] = acc[0] + float(np.count_nonzero(np.asarray(res.out_of_domain).reshape(n, 2)[keep]))
+    inner._acc[1] = max(acc[1], float(np.asarray(res.overlap_m).reshape(n, 2)[keep].max(initial=0.0)),
+                        float(np.asarray(res.part_overlap_m).reshape(n)[keep].max(initial=0.0)))
     join, size = _join_index(n)
     buf = res._buf
     deepest = float(inner._acc[2])

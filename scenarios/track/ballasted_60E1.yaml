@@ -20,10 +20,12 @@ parameters:
   fastening.lateral_failure_force: {value: 80.0e3, unit: N, source: "assumed: lateral force at which the guide plate, shoulder or bolt of one fastening fails", range: [50.0e3, 150.0e3]}
   fastening.uplift_failure_force: {value: 40.0e3, unit: N, source: "assumed: uplift (beyond the toe load) at which the clips of one fastening fail", range: [20.0e3, 60.0e3]}
   fastening.roll_failure_angle: {value: 0.08, unit: rad, source: "assumed: rail roll at which the gauge-side clip is overstrained (foot edge lifted 0.15 m x 0.08 = 12 mm, about the clip's working deflection)", range: [0.04, 0.15]}
+  fastening.seat_friction: {value: 0.5, unit: "1", source: "assumed: Coulomb friction of a released rail foot on its pad or bare sleeper seat (steel on rubber/polymer pad or on concrete; tie-plate static friction is quoted at 0.4-0.6)", range: [0.3, 1.0]}
   # --- rail 60E1 (EN 13674-1) ---------------------------------------------------------------------------
   rail.height: {value: 0.172, unit: m, source: "60E1, EN 13674-1: height 172.0 mm", range: [0.172, 0.172]}
   rail.foot_width: {value: 0.150, unit: m, source: "60E1, EN 13674-1: foot width 150.0 mm", range: [0.150, 0.150]}
   rail.head_width: {value: 0.072, unit: m, source: "60E1, EN 13674-1: head width 72.0 mm", range: [0.072, 0.072]}
+  rail.mass_per_length: {value: 60.21, unit: kg/m, source: "60E1, EN 13674-1: linear mass 60.21 kg/m (self-weight q = m g = 590.7 N/m on each rail's vertical solve)", range: [60.21, 60.21]}
   rail.centroid_height: {value: 0.0809, unit: m, source: "60E1, EN 13674-1: neutral axis 80.9 mm above the foot", range: [0.0809, 0.0809]}
   rail.Iy: {value: 3038.3e-8, unit: m^4, source: "60E1, EN 13674-1: second moment of area about the horizontal axis 3038.3 cm^4 (vertical bending)", range: [3038.3e-8, 3038.3e-8]}
   rail.Iz: {value: 512.3e-8, unit: m^4, source: "60E1, EN 13674-1: second moment of area about the vertical axis 512.3 cm^4 (lateral bending)", range: [512.3e-8, 512.3e-8]}

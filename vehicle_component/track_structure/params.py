@@ -19,6 +19,8 @@ import yaml
 
 __all__ = ["TrackStructureParameters", "TrackParameterError", "load_track_structure", "PARAMETER_TABLE"]
 
+GRAVITY_M_S2 = 9.81      # the vehicle model's default gravity (VehicleModel gravity_m_s2)
+
 
 class TrackParameterError(ValueError):
     """A track-structure parameter is missing, malformed or out of range; the message names it and the file."""
@@ -41,9 +43,11 @@ PARAMETER_TABLE: dict[str, tuple[str, str]] = {
     "fastening.lateral_failure_force": ("fastening_lateral_failure_N", "N"),
     "fastening.uplift_failure_force": ("fastening_uplift_failure_N", "N"),
     "fastening.roll_failure_angle": ("fastening_roll_failure_rad", "rad"),
+    "fastening.seat_friction": ("fastening_seat_friction", "1"),
     "rail.height": ("rail_height_m", "m"),
     "rail.foot_width": ("rail_foot_width_m", "m"),
     "rail.head_width": ("rail_head_width_m", "m"),
+    "rail.mass_per_length": ("rail_mass_per_length_kg_m", "kg/m"),
     "rail.centroid_height": ("rail_centroid_height_m", "m"),
     "rail.Iy": ("rail_Iy_m4", "m^4"),
     "rail.Iz": ("rail_Iz_m4", "m^4"),
@@ -87,9 +91,11 @@ class TrackStructureParameters:
     fastening_lateral_failure_N: float = 80.0e3
     fastening_uplift_failure_N: float = 40.0e3
     fastening_roll_failure_rad: float = 0.08
+    fastening_seat_friction: float = 0.5
     rail_height_m: float = 0.172
     rail_foot_width_m: float = 0.150
     rail_head_width_m: float = 0.072
+    rail_mass_per_length_kg_m: float = 60.21
     rail_centroid_height_m: float = 0.0809
     rail_Iy_m4: float = 3038.3e-8
     rail_Iz_m4: float = 512.3e-8
@@ -132,14 +138,25 @@ class TrackStructureParameters:
         return self.rail_height_m - self.rail_lateral_load_depth_m
 
     @property
+    def rail_weight_N_m(self) -> float:
+        """Self-weight of the rail per length, q = m g (g of the vehicle model's default, 9.81 m/s^2)."""
+        return self.rail_mass_per_length_kg_m * GRAVITY_M_S2
+
+    @property
+    def rail_tip_angle_rad(self) -> float:
+        """Roll at which a rail pivoting on its foot edge has its centroid over that edge, atan((b/2)/h_c):
+        beyond it the section's own weight rolls it further (no equilibrium on the edge)."""
+        return math.atan2(0.5 * self.rail_foot_width_m, self.rail_centroid_height_m)
+
+    @property
     def fastening_roll_stiffness_Nm_rad(self) -> float:
         """Roll stiffness of one fastening: the pad as a uniform bed under the foot, k_pad b^2/12."""
         return self.pad_stiffness_N_m * self.rail_foot_width_m ** 2 / 12.0
 
     def validate(self, where: str = "TrackStructureParameters") -> "TrackStructureParameters":
         nonneg = ("sleeper_first_x_m", "ballast_k_c", "ballast_crib_depth_m", "fastening_toe_load_N",
-                  "rail_lateral_load_depth_m", "impact_friction", "ballast_wheel_friction",
-                  "fastening_clip_stiffness_N_m")
+                  "rail_lateral_load_depth_m", "impact_friction", "ballast_wheel_friction", "fastening_seat_friction",
+                  "fastening_clip_stiffness_N_m", "rail_mass_per_length_kg_m")
         positive = [f.name for f in dataclasses.fields(self) if f.name not in nonneg]
         for name in positive:
             v = getattr(self, name)

@@ -12,6 +12,10 @@ cubics) and St-Venant torsion φ about x (GJ, linear). They are coupled only at 
   capped at the pad force times half the foot width, |M| <= N b/2 (the pad reaction cannot leave the foot):
   at the cap the section pivots on its base edge.
 
+Self-weight (Eq. W): q = m g per length on w, as the consistent loads of a uniform load with the rail
+continuing beyond the window (q p at every node, the nodal moments cancel) plus the fixed-fixed sag
+q x^2 (p - x)^2 / (24 EI_y) within each span; away from the window the rail rests settled by q p / k_z.
+
 Loads act at their own x (not only at nodes): consistent nodal loads from the shape functions plus the
 fixed-fixed particular solution of the loaded element, so displacements at any x are those of the beam on
 discrete supports. A lateral force L at height h_L above the base and a vertical load V at offset e from the
@@ -20,13 +24,20 @@ rail axis load the rail with L on v, V on w and the torque -L (h_L - h_c) - V e 
 Solution per `solve()` (called by the caller once per accepted step, with the wheel-rail forces of that
 step): the vertical active set (lift-off) first, then the lateral-roll active set (cap reached / released),
 each a banded Cholesky solve over the window of nodes within `window_m` of a load (free ends; every DOF
-carries a regularising spring of 1 N/m or 1 N·m/rad so that a released section stays solvable).
-Afterwards each fastening is checked against its limits and fails for good (`failed`, carries nothing) when
+carries a regularising spring of 1 N/m or 1 N·m/rad so that a released section stays solvable). The
+lateral-roll solution minimises the convex energy (Eq. E) of the beam and its capped elastic (Huber) laws:
+each active-set solve is a Newton step, taken with an exact line search (`_line_search`).
+Afterwards each fastening is checked against its limits and fails for good (`failed`: clip, toe load and its
+strength carry nothing) when
   |k_y v_f| > lateral failure force,  clip force beyond the toe load > uplift failure force,  or
   |φ| > roll failure angle (a section rolled over its base edge; the clips are overstrained).
+The released rail still rests on its bare seat (outputs `released_*`): compression only, N = -k_z w while
+w <= 0; the roll law with the cap N b/2; and the foot's Coulomb friction as the capped elastic law
+F = -k_y v_f while |F| <= mu_seat N, else -/+ mu_seat N (the foot slides), in the same active set as the roll cap.
 Once every fastening of a window is at its cap, nothing holds the rail's roll but the regularising spring,
 the roll grows without bound and the roll-angle check fails those fastenings: the rollover of the classical
-criterion L/V > (b/2)/h_L for an unclamped rail (P_toe = 0).
+criterion L/V > (b/2)/h_L for an unclamped rail (P_toe = 0) or a released one; a released rail slides once
+L > mu_seat V.
 """
 from __future__ import annotations
 
@@ -81,6 +92,43 @@ def _ff_shaft(x, a, L, GJ):
     return np.where(x <= a, (L - a) * x, a * (L - x)) / (GJ * L)
 
 
+def _band_matvec(ab, x):
+    """A x for the symmetric matrix A in upper banded storage ab (solveh_banded's layout)."""
+    bw = ab.shape[0] - 1
+    y = ab[bw] * x
+    for k in range(1, bw + 1):
+        a = ab[bw - k, k:]
+        y[:-k] += a * x[k:]
+        y[k:] += a * x[:-k]
+    return y
+
+
+def _line_search(band, f, u, d, hc, laws, bisections=50):
+    """Step length t in (0, 1] minimising the lateral-roll energy (Eq. E) along u + t d:
+    E = u K0 u / 2 - f u + sum psi(phi; k_phi, cap) + sum psi(v + h_c phi; k_f, cap_f), psi the capped
+    elastic (Huber) potential whose derivative is clip(k x, -cap, cap), K0 the band (beam, torsion, intact
+    k_y, regularisation). dE/dt is nondecreasing: t = 1 if it is <= 0 there, else bisection on its root."""
+    k_phi, cap, k_f, cap_f = laws
+    if np.abs(d).max(initial=0.0) <= 1e-12 * np.abs(u).max(initial=0.0):
+        return 1.0                                   # a round-off step: u solves the active set already
+    a0 = float(d @ (_band_matvec(band, u) - f))
+    a1 = float(d @ _band_matvec(band, d))
+    phi, dphi = u[2::3], d[2::3]
+    vf, dvf = u[0::3] + hc * phi, d[0::3] + hc * dphi
+
+    def slope(t):
+        return (a0 + t * a1 + float(np.clip(k_phi * (phi + t * dphi), -cap, cap) @ dphi)
+                + float(np.clip(k_f * (vf + t * dvf), -cap_f, cap_f) @ dvf))
+
+    if slope(1.0) <= 1e-9 * (abs(a0) + abs(a1)):      # at the step's end, to round-off
+        return 1.0
+    lo, hi = 0.0, 1.0
+    for _ in range(bisections):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if slope(mid) > 0.0 else (mid, hi)
+    return 0.5 * (lo + hi)
+
+
 class RailBeam:
     """One rail over fastenings at x_nodes (equally spaced by the sleeper spacing)."""
 
@@ -101,31 +149,43 @@ class RailBeam:
         self.half_b = 0.5 * p.rail_foot_width_m
         self.k_phi = p.fastening_roll_stiffness_Nm_rad
         self.w_lift = p.fastening_toe_load_N / p.fastening_kz_N_m
+        self.q_N_m = p.rail_weight_N_m
+        # the undisturbed rail under its own weight: every seat carries q p (Eq. W)
+        self.w_weight_m = -self.q_N_m * self.L_m / (p.fastening_kz_N_m + K_REG)
         self.failed = np.zeros(n, dtype=bool)
         self.failure_mode = np.zeros(n, dtype=np.int8)     # 0 intact, 1 lateral, 2 uplift, 3 roll, 4 run under
+        self.gone = np.zeros(n - 1, dtype=bool)     # per span: the rail has rolled over or left its seats there
         self._bands = {}
         fns = tkernel.load() if backend != "numpy" else None
         if backend == "c" and fns is None:
             raise RuntimeError("RailBeam backend 'c': the compiled kernel (tkernel.c) could not be built or loaded.")
         self._c_solve = None if fns is None else fns[2]
         self._c_pose = None if fns is None else fns[3]
-        self._rq = np.array([self.x_m[0], self.L_m, float(n), self.EIy, self.EIz, self.GJ, self.h_c])
+        self._rq = np.array([self.x_m[0], self.L_m, float(n), self.EIy, self.EIz, self.GJ, self.h_c, self.q_N_m])
         self.backend = "numpy" if self._c_solve is None else "c"
         self._rp = np.array([self.EIy, self.EIz, self.GJ, self.L_m, p.fastening_kz_N_m, p.fastening_ky_N_m,
                              p.fastening_clip_stiffness_N_m, p.fastening_toe_load_N, self.w_lift, self.k_phi,
-                             self.half_b, self.h_c, K_REG, float(_MAX_ACTIVE_SET)])
+                             self.half_b, self.h_c, K_REG, float(_MAX_ACTIVE_SET),
+                             p.fastening_seat_friction, self.q_N_m * self.L_m])
         self.reset_solution()
 
     def reset_solution(self):
         n = self.x_m.size
         self._node = np.zeros((5, n))            # w, w', v, v', φ (rows are the views below)
         self.w_m, self.tw, self.v_m, self.tv, self.phi_rad = self._node
+        self.w_m[:] = self.w_weight_m            # away from the loads: the rail settled under its own weight
         self.lifted = np.zeros(n, dtype=bool)
         self.yield_sign = np.zeros(n, dtype=np.int8)
-        self.pad_force_N = np.full(n, self.p.fastening_toe_load_N)
-        self.seat_load_N = np.zeros(n)
+        weight_seat_N = -self.p.fastening_kz_N_m * self.w_weight_m
+        self.pad_force_N = np.where(self.failed, 0.0, self.p.fastening_toe_load_N + weight_seat_N)
+        self.seat_load_N = np.where(self.failed, 0.0, weight_seat_N)
         self.lateral_force_N = np.zeros(n)
         self.roll_moment_Nm = np.zeros(n)
+        # the bare seat under a released rail (failed fastening): its own forces on the rail
+        self.released_seat_N = np.where(self.failed, weight_seat_N, 0.0)
+        self.released_friction_N = np.zeros(n)
+        self.released_roll_moment_Nm = np.zeros(n)
+        self.slip_sign = np.zeros(n, dtype=np.int8)
         self.loads = RailLoads(np.zeros(0), 0.0, 0.0)
         self._loads_packed = np.zeros((0, 5))
         self.converged = True        # False if an active set (lift-off, roll cap) did not settle
@@ -206,7 +266,7 @@ class RailBeam:
         arrs = [np.ascontiguousarray(a, dtype=np.float64) for a in
                 (s, loads.lateral_N, loads.vertical_N, loads.offset_m, loads.height_m)]
         e = np.ascontiguousarray(e, dtype=np.int64)
-        out = np.empty((11, m))
+        out = np.empty((15, m))
         status = self._c_solve(m, loads.x_m.size, self._rp.ctypes.data, ok.ctypes.data, e.ctypes.data,
                                *(a.ctypes.data for a in arrs), out.ctypes.data)
         if status:
@@ -217,8 +277,12 @@ class RailBeam:
         self.yield_sign[sl] = out[6].astype(np.int8)
         self.seat_load_N[sl], self.pad_force_N[sl] = out[7], out[8]
         self.lateral_force_N[sl], self.roll_moment_Nm[sl] = out[9], out[10]
+        self.released_seat_N[sl], self.released_friction_N[sl] = out[11], out[12]
+        self.released_roll_moment_Nm[sl], self.slip_sign[sl] = out[13], out[14].astype(np.int8)
 
     def _solve_vertical(self, loads, lo, hi):
+        """Vertical active set: an intact fastening lifts at w_lift onto its clips; a released rail's bare
+        seat is compression-only (k_z while w <= 0, nothing once lifted)."""
         p = self.p
         m = hi - lo
         nd = 2 * m
@@ -227,19 +291,21 @@ class RailBeam:
         f = np.zeros(nd)
         N = _hermite(s, self.L_m)                               # (q,4)
         np.add.at(f, 2 * e[:, None] + np.arange(4)[None, :], -loads.vertical_N[:, None] * N)
+        f[0::2] -= self.q_N_m * self.L_m                       # self-weight, Eq. W
         band = self._band("v", m, lambda: self._vertical_band(m))
+        w_off = np.where(ok, self.w_lift, 0.0)                  # lift-off point: toe load, or 0 on a bare seat
+        k_off = np.where(ok, p.fastening_clip_stiffness_N_m, 0.0)
         lifted = np.zeros(m, dtype=bool)
         for _ in range(_MAX_ACTIVE_SET):
-            kz = np.where(ok, np.where(lifted, p.fastening_clip_stiffness_N_m, p.fastening_kz_N_m), 0.0)
             ab = band.copy()
-            ab[3, 0::2] += kz
+            ab[3, 0::2] += np.where(lifted, k_off, p.fastening_kz_N_m)
             rhs = f.copy()
             # lifted: F = -P_toe - k_clip (w - w_lift) = -k_clip w - (P_toe - k_clip w_lift)
             rhs[0::2] -= np.where(ok & lifted, p.fastening_toe_load_N - p.fastening_clip_stiffness_N_m * self.w_lift,
                                   0.0)
             u = solveh_banded(ab, rhs)
             w = u[0::2]
-            new = ok & (w > self.w_lift)
+            new = w > w_off
             if np.array_equal(new, lifted):
                 break
             lifted = new
@@ -252,46 +318,71 @@ class RailBeam:
                                      (w - self.w_lift), -p.fastening_kz_N_m * w), 0.0)
         self.seat_load_N[lo:hi] = seat
         self.pad_force_N[lo:hi] = np.where(ok & ~lifted, p.fastening_toe_load_N + seat, 0.0)
+        self.released_seat_N[lo:hi] = np.where(~ok & ~lifted, -p.fastening_kz_N_m * w, 0.0)
 
-    def _solve_lateral_roll(self, loads, lo, hi):
-        p = self.p
+    def _lateral_loads(self, loads, lo, hi):
+        """Consistent load vector of the lateral-roll field: L (δv - (h_L - h_c) δφ) + (-V)(e δφ)."""
         m = hi - lo
-        nd = 3 * m                                          # per node: v, v', φ
-        ok = ~self.failed[lo:hi]
         e, s = self._element_of(loads.x_m, lo, hi)
         N = _hermite(s, self.L_m)
-        f = np.zeros(nd)
-        # L at height h_L: virtual work L (δv - (h_L - h_c) δφ); V (downwards) at offset e: (-V)(e δφ)
+        f = np.zeros(3 * m)                                 # per node: v, v', φ
         torque = -loads.lateral_N * (loads.height_m - self.h_c) - loads.vertical_N * loads.offset_m
         np.add.at(f, 3 * e[:, None] + np.array([0, 1, 3, 4])[None, :], loads.lateral_N[:, None] * N)
         np.add.at(f, 3 * e + 2, torque * (1.0 - s))
         np.add.at(f, 3 * e + 5, torque * s)
+        return f
+
+    def _solve_lateral_roll(self, loads, lo, hi):
+        """Lateral-roll active set: roll moment capped at (pad or seat compression) b/2 (Eq. roll cap); on a
+        released rail the foot's lateral spring k_y is capped at the seat friction mu_seat N (Coulomb).
+        Each active-set solve is a Newton step of the convex energy (Eq. E), taken with an exact line search
+        (`_line_search`), so that the active set settles even where many seats carry little (self-weight)."""
+        p = self.p
+        m = hi - lo
+        ok = ~self.failed[lo:hi]
+        f = self._lateral_loads(loads, lo, hi)
         ky = np.where(ok, p.fastening_ky_N_m, 0.0)
         hc = self.h_c
         band = self._band(("l", ok.tobytes()), m, lambda: self._lateral_band(m, ky))
-        cap = np.where(ok, self.pad_force_N[lo:hi] * self.half_b, 0.0)
-        ysign = np.zeros(m)
+        seat_N = self.released_seat_N[lo:hi]
+        cap = np.where(ok, self.pad_force_N[lo:hi], seat_N) * self.half_b
+        cap_f = np.where(ok, 0.0, p.fastening_seat_friction * seat_N)
+        k_f = np.where(ok, 0.0, p.fastening_ky_N_m)                 # the bare seat's capped foot spring
+        ysign, slip = np.zeros(m), np.zeros(m)
+        u = np.zeros(3 * m)
         for _ in range(_MAX_ACTIVE_SET):
-            kphi = np.where(ok & (ysign == 0), self.k_phi, 0.0)
+            kphi = np.where(ysign == 0, self.k_phi, 0.0)
+            kf = np.where(slip == 0, k_f, 0.0)                      # sticking bare seat
             ab = band.copy()
-            ab[5, 2::3] += kphi
+            ab[5, 2::3] += kphi + kf * hc * hc
+            ab[5, 0::3] += kf
+            ab[3, 2::3] += kf * hc
             rhs = f.copy()
-            rhs[2::3] -= np.where(ok, ysign * cap, 0.0)      # yielded: pad moment on the rail = -sign * cap
-            u = solveh_banded(ab, rhs)
+            rhs[2::3] -= ysign * cap + slip * cap_f * hc     # at a cap: the moment / friction on the rail
+            rhs[0::3] -= slip * cap_f
+            step = solveh_banded(ab, rhs) - u
+            t = _line_search(band, f, u, step, hc, (self.k_phi, cap, k_f, cap_f))
+            u = u + step if t == 1.0 else u + t * step
             phi = u[2::3]
+            f_el = k_f * (u[0::3] + hc * phi)
             m_el = self.k_phi * phi
-            # holonomic law M = clip(k_φ φ, ±cap): at the cap where the elastic moment would exceed it
-            new = np.where(ok & (np.abs(m_el) > cap), np.sign(m_el), 0.0)
-            if np.array_equal(new, ysign):
+            # holonomic laws M = clip(k_φ φ, ±cap), F = clip(k_y v_f, ±mu N): capped where the elastic one exceeds
+            new = np.where(np.abs(m_el) > cap, np.sign(m_el), 0.0)
+            new_slip = np.where(~ok & (np.abs(f_el) > cap_f), np.sign(f_el), 0.0)
+            if t == 1.0 and np.array_equal(new, ysign) and np.array_equal(new_slip, slip):
                 break
-            ysign = new
+            ysign, slip = new, new_slip
         else:
             self.converged = False
+            kphi = np.where(ysign == 0, self.k_phi, 0.0)
         self.v_m[lo:hi], self.tv[lo:hi], self.phi_rad[lo:hi] = u[0::3], u[1::3], phi
         self.yield_sign[lo:hi] = ysign.astype(np.int8)
-        vf = u[0::3] + hc * phi
-        self.lateral_force_N[lo:hi] = -ky * vf                  # on the rail, at the foot
-        self.roll_moment_Nm[lo:hi] = np.where(ysign == 0, -kphi * phi, -ysign * cap) * ok
+        self.slip_sign[lo:hi] = slip.astype(np.int8)
+        moment = np.where(ysign == 0, -kphi * phi, -ysign * cap)
+        self.lateral_force_N[lo:hi] = -ky * (u[0::3] + hc * phi)          # on the rail, at the foot
+        self.roll_moment_Nm[lo:hi] = moment * ok
+        self.released_friction_N[lo:hi] = np.where(ok, 0.0, np.where(slip == 0, -f_el, -slip * cap_f))
+        self.released_roll_moment_Nm[lo:hi] = moment * ~ok
 
     def _check_failures(self, lo, hi):
         p = self.p
@@ -321,6 +412,8 @@ class RailBeam:
         w = N[:, 0] * self.w_m[e] + N[:, 1] * self.tw[e] + N[:, 2] * self.w_m[e + 1] + N[:, 3] * self.tw[e + 1]
         v = N[:, 0] * self.v_m[e] + N[:, 1] * self.tv[e] + N[:, 2] * self.v_m[e + 1] + N[:, 3] * self.tv[e + 1]
         phi = (1 - s) * self.phi_rad[e] + s * self.phi_rad[e + 1]
+        xs = s * self.L_m
+        w = w - self.q_N_m * xs**2 * (self.L_m - xs) ** 2 / (24.0 * self.EIy)      # Eq. W, within the span
         ld = self.loads
         if ld.x_m.size:
             el = np.clip(((ld.x_m - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)
@@ -345,16 +438,41 @@ class RailBeam:
         return v - (h - self.h_c) * phi
 
     def fail_span(self, x_m, mode: int = 4) -> None:
-        """Fail for good the intact fastenings of the spans at x (mode 4: a wheel or axle part occupies the
-        rail's place there, see TrackCoupling._run_under)."""
+        """Fail for good the fastenings of the spans at x (mode 4: a wheel or axle part occupies the rail's
+        place there, see TrackCoupling._run_under); a fastening that had failed already is marked run under
+        too, so that its released rail there is absent for good (present_at)."""
         x = np.atleast_1d(np.asarray(x_m, float))
         e = np.clip(((x - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)
         for i in np.concatenate([e, e + 1]):
-            if not self.failed[i]:
-                self.failed[i], self.failure_mode[i] = True, mode
+            self.failed[i], self.failure_mode[i] = True, mode
 
     def guides_at(self, x_m):
-        """True where the rail still guides: both fastenings of the span at x intact."""
+        """True where the fastenings hold the rail: both fastenings of the span at x intact."""
         x = np.atleast_1d(np.asarray(x_m, float))
         e = np.clip(((x - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)
         return ~(self.failed[e] | self.failed[e + 1])
+
+    def present_at(self, x_m, w_m, v_m, phi_rad):
+        """True where the rail is there for a wheel at x (its vertical w, centroid lateral v and roll φ at x),
+        wherever it physically is (lifted, tilted or pushed aside: the pose carries that). Absent only where
+        it has rolled over (|φ| beyond the tip angle atan((b/2)/h_c), Eq. tip), slid off its seats (its foot
+        centre v + h_c φ beyond the seat's edge, |v_f| > b/2, Eq. foot), been thrown off them (lifted by more
+        than its own height: a net upward load beyond the weight of the solved stretch, no bounded
+        solution), now or at a committed rail update (`gone`: it does not stand up again), or been run
+        under (failure mode 4, R1)."""
+        x = np.atleast_1d(np.asarray(x_m, float))
+        e = np.clip(((x - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)
+        run_under = (self.failure_mode[e] == 4) | (self.failure_mode[e + 1] == 4)
+        return ~(self.leaves_seats(w_m, v_m, phi_rad) | self.gone[e] | run_under)
+
+    def leaves_seats(self, w_m, v_m, phi_rad):
+        """True where a rail at (w, v, φ) has rolled over (|φ| > tip angle, Eq. tip), slid off its seats
+        (|v + h_c φ| > b/2, Eq. foot) or been thrown off them (w > rail height)."""
+        return ((np.abs(phi_rad) > self.p.rail_tip_angle_rad) | (np.abs(v_m + self.h_c * phi_rad) > self.half_b)
+                | (w_m > self.p.rail_height_m))
+
+    def mark_gone(self, x_m) -> None:
+        """The rail has left its seats in the spans at x for good (rolled over, slid or thrown off them): it
+        lies on its side or beside its seats and does not come back there (absent for good, present_at)."""
+        x = np.atleast_1d(np.asarray(x_m, float))
+        self.gone[np.clip(((x - self.x_m[0]) // self.L_m).astype(np.int64), 0, self.x_m.size - 2)] = True
