@@ -158,3 +158,38 @@ def test_supervised_run_writes_the_breadcrumb_in_the_loop(tmp_path, plain_pair, 
     assert sorted(st[4] for st in steppers) == [0, 1]
     assert crumb[crash_guard._SLOT_COMPONENT] == -1 and crumb[crash_guard._SLOT_STEPS] == 200
     _same_logs(plain.log_path, guarded.log_path, PAIR_TOPICS)
+
+
+def test_supervised_fast_loop_marks_every_step_in_the_breadcrumb(tmp_path, plain_pair, monkeypatch):
+    """The crash guard's ``StepMarker`` (the last observer of a supervised run) is done by the fast loop
+    itself: during every fmi2DoStep of step n the breadcrumb holds the steps done (n) and the component's
+    index; the marker's own method runs only for the general path's last step; at the end the breadcrumb
+    holds the last step's count and time, and no call under way."""
+    from orchestrator.master import crash_guard
+
+    crumb = memoryview(bytearray(8 * 5)).cast("d")
+    monkeypatch.setattr(crash_guard, "_crumb", crumb)
+    marked = []
+    real_mark = crash_guard.StepMarker.step_complete
+    monkeypatch.setattr(crash_guard.StepMarker, "step_complete",
+                        lambda self, ex, t: marked.append(ex.steps) or real_mark(self, ex, t))
+    seen = []
+    make = fast_loop._stepper
+
+    def spying(sim):
+        adapter, do, comp, name, index = make(sim)
+
+        def do_step(c, t, h, flag):
+            seen.append((name, crumb[crash_guard._SLOT_STEPS], crumb[crash_guard._SLOT_COMPONENT], t))
+            return do(c, t, h, flag)
+        return adapter, do_step, comp, name, index
+    monkeypatch.setattr(fast_loop, "_stepper", spying)
+    s, infos = load_scenario(_pair_scenario(tmp_path, plain_pair, 0.5, 0.05))
+    from orchestrator.master import run as master_run
+    r = master_run.run_scenario(s, infos, tmp_path / "o", log=True)
+    assert r.ok
+    osc = [(steps, t) for name, steps, comp, t in seen if name == "osc"]
+    assert [steps for steps, _ in osc] == list(range(49))          # the loop takes steps 0..48, macro_step 49
+    assert all(comp >= 0 for *_, comp, _ in seen)                   # marked as under way during the call
+    assert marked == [50] and crumb[crash_guard._SLOT_STEPS] == 50
+    assert crumb[crash_guard._SLOT_TIME] == 0.05 and crumb[crash_guard._SLOT_COMPONENT] == -1
