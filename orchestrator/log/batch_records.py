@@ -65,7 +65,7 @@ class RecordBuilder:
         topic, t, value_at = topic[order], t[order], value_at[order]
         values = np.concatenate(vals) if len(vals) > 1 else vals[0]
         cap = int(self._bound[topic].sum())
-        out = bytearray(cap)
+        out = _buffer(cap)
         channels, times_ns, lengths = (np.empty(n, dtype=np.int64) for _ in range(3))
         written = self._lib.dcw_log_records(
             n, _ptr(topic), _ptr(t), _ptr(value_at), _ptr(values), *self._call_args(), first_sequence,
@@ -75,7 +75,7 @@ class RecordBuilder:
     def _build_rows(self, rows: "RowBatch", first_sequence: int):
         n = rows.rows * len(rows.tids)
         cap = int(self._bound[rows.tids].sum()) * rows.rows
-        out = bytearray(cap)
+        out = _buffer(cap)
         channels, times_ns, lengths = (np.empty(n, dtype=np.int64) for _ in range(3))
         written = self._lib.dcw_rows_build(
             rows.rows, rows.width, _ptr(rows.t), rows.values, len(rows.tids), _ptr(rows.tids), _ptr(rows.at),
@@ -83,11 +83,17 @@ class RecordBuilder:
         return _result(out, written, n, channels, times_ns, lengths)
 
 
-def _address(buf: bytearray):
-    return ctypes.addressof(ctypes.c_char.from_buffer(buf)) if len(buf) else None
+def _buffer(n_bytes: int) -> np.ndarray:
+    """Memory for the C writer, not zero-filled: its pages are first touched by the C call, which holds no
+    GIL (a bytearray's zero fill holds it, in the writer thread ~0.2 ms a batch the master waits for)."""
+    return np.empty(n_bytes, dtype=np.uint8)
 
 
-def _result(out: bytearray, written: int, n: int, channels, times_ns, lengths):
+def _address(buf: np.ndarray):
+    return buf.ctypes.data if len(buf) else None
+
+
+def _result(out: np.ndarray, written: int, n: int, channels, times_ns, lengths):
     if written < 0:
         raise RuntimeError(f"the record builder's bound was too small at message {-1 - written} of {n}")
     return memoryview(out)[:written], channels, times_ns, lengths
@@ -133,7 +139,7 @@ def message_indexes(ch: np.ndarray, lt: np.ndarray, off: np.ndarray) -> tuple[me
     ch, lt, off = (np.ascontiguousarray(a, dtype=np.int64) for a in (ch, lt, off))
     n_channels = int(ch.max()) + 1 if len(ch) else 1
     count, where = np.empty(n_channels, dtype=np.int64), np.empty(n_channels, dtype=np.int64)
-    out = bytearray(16 * len(ch) + 15 * n_channels)
+    out = _buffer(16 * len(ch) + 15 * n_channels)
     written = lib.dcw_log_message_indexes(len(ch), _ptr(ch), _ptr(lt), _ptr(off), n_channels, _ptr(count),
                                           _ptr(where), _address(out))
     used = np.flatnonzero(where >= 0)

@@ -74,9 +74,9 @@ class _Chunk:
         if self.single:
             s = np.array(self.single, dtype=np.int64).reshape(-1, 3)
             parts.append((s[:, 0], s[:, 1], s[:, 2]))
-        ch = np.concatenate([p[0] for p in parts]).astype(np.int64)
-        lt = np.concatenate([p[1] for p in parts]).astype(np.int64)
-        off = np.concatenate([p[2] for p in parts]).astype(np.int64)
+        ch = np.concatenate([p[0] for p in parts]).astype(np.int64, copy=False)
+        lt = np.concatenate([p[1] for p in parts]).astype(np.int64, copy=False)
+        off = np.concatenate([p[2] for p in parts]).astype(np.int64, copy=False)
         if not self.single:              # the bulk parts were appended in file order
             return ch, lt, off
         order = np.argsort(off, kind="stable")
@@ -121,6 +121,7 @@ class McapFile:
         self._start_ns: int | None = None
         self._end_ns = 0
         self.sequence = 0                  # the next message's sequence number (one counter over the file)
+        self._scratch = bytearray()        # _joined's buffer
 
     # -- data section: rare records ---------------------------------------------------------------------
     def start(self, profile: str = "", library: str = "") -> None:
@@ -220,7 +221,7 @@ class McapFile:
         if c.empty:
             return
         self._chunk = _Chunk()
-        data = b"".join(c.pieces)
+        data = self._joined(c.pieces)
         ch, lt, off = c.index_arrays()
         packed = self._compress(data) if self._compress is not None else data
         t0, t1 = int(lt.min()), int(lt.max())
@@ -238,6 +239,25 @@ class McapFile:
             message_start_time=t0, message_end_time=t1, chunk_start_offset=start, chunk_length=chunk_length,
             message_index_offsets=offsets, message_index_length=len(index_bytes), compression=self.compression,
             compressed_size=len(packed), uncompressed_size=len(data)))
+
+    JOIN_PIECES = 64      # chunks of more pieces (many single messages) are joined by bytes.join
+
+    def _joined(self, pieces: list):
+        """The chunk's records in one buffer, used before the next chunk: one piece as it is; a few copied into
+        a scratch buffer kept for the whole file, whose pages are touched once (a new bytes object of ~1 MB a
+        chunk costs its page faults with the GIL held: in the writer thread, time the master waits for)."""
+        if len(pieces) == 1:
+            return pieces[0]
+        if len(pieces) > self.JOIN_PIECES:
+            return b"".join(pieces)
+        size = sum(map(len, pieces))
+        if len(self._scratch) < size:
+            self._scratch = bytearray(size)
+        buf, at = self._scratch, 0
+        for piece in pieces:
+            buf[at:at + len(piece)] = piece
+            at += len(piece)
+        return memoryview(buf)[:size]
 
     def flush(self) -> None:
         """Close the chunk being built and flush the file: everything so far can be read after a kill."""
