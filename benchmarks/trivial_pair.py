@@ -179,7 +179,9 @@ def plain_per_step(osc_path: Path, spring_path: Path, steps: int, params: dict) 
 
 def measure(steps: int = 20000, repeats: int = 5, work: Path | None = None, process: bool = True,
             cli: bool = False, python_records: bool = False) -> dict:
-    """Medians over interleaved repeats of the three ways, µs per step, and the ratios to the plain loop."""
+    """Medians over interleaved repeats of the ways, µs per step, and the ratios to the plain loop: of the
+    medians, and (``ratio_to_plain_paired``) the median over the repeats of each repeat's time over the plain
+    loop's in the same repeat, which a slow spell of the machine over one repeat moves less."""
     work = work or ROOT / "build" / "bench" / "trivial_pair"
     osc, spring = build_pair(work / "fmus")
     scenario = work / "trivial_pair.yaml"
@@ -203,8 +205,10 @@ def measure(steps: int = 20000, repeats: int = 5, work: Path | None = None, proc
             times["cli_logged"].append(cli_per_step(scenario, steps, True, work / "cli"))
     load.append(os.getloadavg()[0])
     med = {k: statistics.median(v) * 1e6 for k, v in times.items()}
+    paired = {k: statistics.median(a / b for a, b in zip(v, times["plain"])) for k, v in times.items() if k != "plain"}
     return {"steps": steps, "repeats": repeats, "load_average_1min": load,
             "us_per_step_median": med, "us_per_step_all": {k: [x * 1e6 for x in v] for k, v in times.items()},
+            "ratio_to_plain_paired": paired,
             "ratio_logged_to_plain": med["logged"] / med["plain"],
             "ratio_logged_process_to_plain": med.get("logged_process", math.nan) / med["plain"],
             "ratio_no_log_to_plain": med["no_log"] / med["plain"],
