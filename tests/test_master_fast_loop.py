@@ -193,3 +193,37 @@ def test_supervised_fast_loop_marks_every_step_in_the_breadcrumb(tmp_path, plain
     assert all(comp >= 0 for *_, comp, _ in seen)                   # marked as under way during the call
     assert marked == [50] and crumb[crash_guard._SLOT_STEPS] == 50
     assert crumb[crash_guard._SLOT_TIME] == 0.05 and crumb[crash_guard._SLOT_COMPONENT] == -1
+
+
+def test_the_fast_loop_leaves_out_observers_that_need_no_steps(tmp_path, plain_pair):
+    """``Observer.steps_needed``: asked once after ``simulation_initialized``; the fast loop calls the
+    ``step_complete`` of an observer answering True at every step and never that of one answering False.
+    On the pair (no wall, no derailment flags) the summary observer and the sanity guard answer False."""
+    from orchestrator.master.observers import Observer
+    from orchestrator.study.guards import SanityGuard
+    from orchestrator.study.summary import SummaryObserver
+
+    class Counting(Observer):
+        def __init__(self, needed):
+            self.needed, self.asked, self.calls = needed, 0, 0
+
+        def steps_needed(self, ex):
+            self.asked += 1
+            return self.needed
+
+        def step_complete(self, ex, t):
+            self.calls += 1
+
+    yes, no = Counting(True), Counting(False)
+    s, infos = load_scenario(_pair_scenario(tmp_path, plain_pair, 0.5, 0.05))
+    res = run(s, infos, out_dir=tmp_path / "out", observers=[yes, no])
+    assert res.status == "completed"
+    assert yes.asked >= 1 and no.asked >= 1
+    # the run's last step goes through the general path, which calls every observer (an observer that
+    # answers False does nothing there): so 49 steps in the fast loop without it
+    assert yes.calls == 50 and no.calls == 1
+    summary, guard = SummaryObserver(), SanityGuard()
+    s, infos = load_scenario(_pair_scenario(tmp_path, plain_pair, 0.5, 0.05))
+    from orchestrator.master.run import run_scenario
+    run_scenario(s, infos, out_dir=tmp_path / "out2", summary=summary, observers=[guard])
+    assert summary.steps_needed(None) is False and guard.steps_needed(None) is False

@@ -125,13 +125,14 @@ def _doubles(buf) -> memoryview:
 
 def _plan(ex):
     """What the loop calls, looked up once: steppers, readers, FMUs read through ``get_outputs``, copiers,
-    the observers' ``step_complete``, the manipulators, and whether the crash guard's ``StepMarker`` is the
+    the ``step_complete`` of the observers that need it (``steps_needed``), the manipulators, and whether the crash guard's ``StepMarker`` is the
     last observer with a ``step_complete`` (its two breadcrumb slots are then written by the loop itself, at
     the same place: after the other observers)."""
     sims = ex.simulators
     readers = [_reader(s) for s in sims]
     plain = {r[7].name: {int(p): i for i, p in enumerate(r[7].groups[0][2])} for r in readers if r[0] is not None}
-    stepping = [o for o in ex.observers if type(o).step_complete is not Observer.step_complete]
+    stepping = [o for o in ex.observers
+                if type(o).step_complete is not Observer.step_complete and o.steps_needed(ex)]
     marker = bool(stepping) and type(stepping[-1]) is crash_guard.StepMarker and crash_guard._crumb is not None
     watchers = [o.step_complete for o in (stepping[:-1] if marker else stepping)]
     manipulators = [mp for mp in ex.manipulators if not (type(mp) is ScenarioEvents and not mp.pending)]

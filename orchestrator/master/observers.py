@@ -29,6 +29,11 @@ class Observer:
     def step_complete(self, ex, t: float) -> None:
         pass
 
+    def steps_needed(self, ex) -> bool:
+        """Whether ``step_complete`` does anything in this run (asked once, after ``simulation_initialized``):
+        the fast loop leaves out an observer that answers False."""
+        return True
+
     def event(self, ex, t: float, kind: str, data: dict) -> None:
         pass
 

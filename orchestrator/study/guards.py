@@ -75,6 +75,10 @@ class SanityGuard(Observer):
         v = self._wall.input_values[self._iv]
         return np.sqrt((v * v).sum(axis=0))
 
+    def steps_needed(self, ex) -> bool:
+        """A wall with control points to check (step_complete returns at once without one)."""
+        return self._wall is not None
+
     def step_complete(self, ex, t):
         w = self._wall
         if w is None:

@@ -194,6 +194,10 @@ class SummaryObserver(Observer):
             self._fig.add(self._tbuf[:self._n], self._buf[:self._n])
             self._n = 0
 
+    def steps_needed(self, ex) -> bool:
+        """A wall to follow or derailment flags to watch (step_complete does nothing else)."""
+        return self._wall_sim is not None or bool(self._derail)
+
     def step_complete(self, ex, t):
         if self._wall_sim is not None:
             self._buf[self._n] = self._wall_sim.real_values[self._idx]
